@@ -1,0 +1,102 @@
+"""Hydrostatic tank (scenes/hydrostatic.py): pressure rho g (H - y), water at rest.
+
+l0 = 2 mm, 0.5 s simulated, averaged over t >= 0.2 s (after the lattice has
+settled under gravity).  Thresholds are the acceptance figures of the
+foundation issue.
+"""
+
+import numpy as np
+import pytest
+
+from tmps import geometry as geo
+from tmps.outputs.series import read_series
+from tmps.outputs.snapshots import list_snapshots, load_snapshot
+from tmps.runner import run
+from tmps.scene import load_scene
+
+T_AVG = 0.2
+
+
+def run_tank(tmp_path_factory, scenes_dir, lattice):
+    scene = load_scene(scenes_dir / "hydrostatic.py",
+                       overrides={"l0": 2e-3, "lattice": lattice, "t_end": 0.5, "snapshot_every": 0.02})
+    out = tmp_path_factory.mktemp(f"hydro_{lattice}")
+    res = run(scene, out, progress=False)
+    assert res.status == "finished", res.reason
+    snaps = [load_snapshot(f) for f in list_snapshots(out)]
+    return scene, out, snaps
+
+
+@pytest.fixture(scope="module")
+def staggered(tmp_path_factory, scenes_dir):
+    return run_tank(tmp_path_factory, scenes_dir, "staggered")
+
+
+@pytest.fixture(scope="module")
+def square(tmp_path_factory, scenes_dir):
+    return run_tank(tmp_path_factory, scenes_dir, "square")
+
+
+def late(snaps):
+    return [s for s in snaps if s["t"] >= T_AVG - 1e-9]
+
+
+def test_hydrostatic_pressure_matches_rho_g_h(staggered):
+    scene, _, snaps = staggered
+    rho_g_H = scene.info["rho_g_H"]
+    fluid = snaps[0]["kind"] == geo.FLUID
+    p_mean = np.mean([s["p"][fluid] for s in late(snaps)], axis=0)
+    pos_mean = np.mean([s["pos"][fluid] for s in late(snaps)], axis=0)
+    exact = scene.exact_pressure(pos_mean)
+    rms = np.sqrt(np.mean((p_mean - exact) ** 2))
+    assert rms < 0.05 * rho_g_H, f"RMS error {rms:.2f} Pa = {rms / rho_g_H:.3%} of rho g H"
+    bottom = pos_mean[:, 1] < pos_mean[:, 1].min() + 0.5 * scene.numerics.l0
+    assert bottom.sum() > 30
+    rel = abs(p_mean[bottom].mean() - exact[bottom].mean()) / exact[bottom].mean()
+    assert rel < 0.03, f"bottom-row mean off by {rel:.2%}"
+
+
+def test_hydrostatic_water_stays_at_rest(staggered):
+    scene, out, snaps = staggered
+    s = read_series(out / "series.csv")
+    H, g = scene.values["depth"], scene.values["g"]
+    settled = s["t"] >= T_AVG
+    assert s["max_speed"][settled].max() < 0.01 * np.sqrt(g * H)
+
+
+def test_hydrostatic_keeps_every_particle_in_the_tank(staggered):
+    scene, _, snaps = staggered
+    first, last = snaps[0], snaps[-1]
+    assert len(last["kind"]) == len(first["kind"])
+    assert np.array_equal(last["kind"], first["kind"])  # nobody deactivated
+    fluid = last["pos"][last["kind"] == geo.FLUID]
+    W = scene.values["width"]
+    assert fluid[:, 0].min() > 0 and fluid[:, 0].max() < W and fluid[:, 1].min() > 0
+
+
+def test_paper_rule_flags_no_interior_particle_in_still_water(staggered):
+    scene, _, snaps = staggered
+    l0, H = scene.numerics.l0, scene.values["depth"]
+    for s in late(snaps):
+        fluid = s["kind"] == geo.FLUID
+        deep = fluid & (s["pos"][:, 1] < H - 4 * l0)
+        assert not s["surface"][deep].any()
+
+
+def interior_noise(scene, snaps):
+    """Time-averaged std over interior particles of p - rho g (H - y) (Pa)."""
+    l0, H, W = scene.numerics.l0, scene.values["depth"], scene.values["width"]
+    stds = []
+    for s in late(snaps):
+        x, y = s["pos"][:, 0], s["pos"][:, 1]
+        inner = (s["kind"] == geo.FLUID) & (y < H - 4 * l0) & (x > 4 * l0) & (x < W - 4 * l0)
+        stds.append(np.std(s["p"][inner] - scene.exact_pressure(s["pos"][inner])))
+    return float(np.mean(stds))
+
+
+def test_staggered_lattice_is_quieter_than_square(staggered, square):
+    """Paper III.3: the square lattice lets particles shift into denser packings,
+    so its pressure is noisier than the staggered lattice's."""
+    stag, sq = interior_noise(*staggered[::2]), interior_noise(*square[::2])
+    print(f"interior pressure noise: staggered {stag:.2f} Pa, square {sq:.2f} Pa")
+    assert sq > stag

@@ -1,0 +1,49 @@
+"""The cell-grid Verlet list equals a brute-force O(N^2) search."""
+
+import numpy as np
+import pytest
+from helpers import lattice_block, scene_from_particles
+
+from tmps.geometry import ParticleSet
+from tmps.stepper import Solver
+
+
+def brute_force(pos, active_rows, r):
+    d = np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=2)
+    np.fill_diagonal(d, np.inf)
+    return [set(np.nonzero(d[i] < r)[0]) if active_rows[i] else set() for i in range(len(pos))]
+
+
+def check_lists(particles, **values):
+    solver = Solver(scene_from_particles(particles, **values))
+    solver.initialise()
+    got = [set(a.tolist()) for a in solver.nl.host_lists()]
+    want = brute_force(particles.pos, particles.kind <= 1, solver.k.r_list)
+    assert got == want
+    # every list is free of duplicates
+    assert all(len(a) == len(set(a.tolist())) for a in solver.nl.host_lists())
+
+
+@pytest.mark.parametrize("lattice", ["staggered", "square"])
+def test_neighbour_lists_equal_brute_force_on_lattice(lattice):
+    check_lists(lattice_block(lattice, 1e-3, 0.03, 0.02), l0=1e-3, lattice=lattice)
+
+
+def test_neighbour_lists_equal_brute_force_on_random_positions():
+    rng = np.random.default_rng(1)
+    pos = rng.uniform(0.0, 0.02, size=(900, 2))
+    kind = rng.choice([0, 0, 0, 1, 2], size=900).astype(np.int8)
+    check_lists(ParticleSet(pos=pos, vel=np.zeros_like(pos), kind=kind), l0=1e-3)
+
+
+def test_neighbour_list_rebuilds_after_skin_is_used_up():
+    """Moving particles by more than skin/2 triggers a rebuild that equals brute force."""
+    p = lattice_block("staggered", 1e-3, 0.02, 0.02)
+    solver = Solver(scene_from_particles(p, l0=1e-3))
+    solver.initialise()
+    rng = np.random.default_rng(2)
+    moved = p.pos + rng.normal(scale=0.4e-3, size=p.pos.shape)
+    solver.state.pos.from_numpy(moved)
+    assert solver.nl.update(solver.state.pos, solver.state.kind)
+    got = [set(a.tolist()) for a in solver.nl.host_lists()]
+    assert got == brute_force(moved, p.kind <= 1, solver.k.r_list)

@@ -1,0 +1,89 @@
+"""The pressure equation and its conjugate-gradient solve."""
+
+import numpy as np
+import scipy.sparse.linalg as spla
+from helpers import scene_from_particles
+
+from tmps import geometry as geo
+from tmps.scene import layout_for, make_scene
+from tmps.params import COMMON, resolve
+from tmps.stepper import Solver
+from types import SimpleNamespace
+
+
+def small_tank(closed=False, **values):
+    """A 30 x 20 mm tank of water, l0 = 1 mm; ``closed`` adds a lid (no free surface)."""
+    vals = resolve(COMMON, {"l0": 1e-3, **values})
+    p = SimpleNamespace(**vals)
+    lay = layout_for(p)
+    t = (lay.wall_depth + lay.dummy_depth + 1) * p.l0
+    inner = geo.tank(lay, 0.030, 0.020, t)
+    if closed:
+        lay.solid.append(geo.Box(-t, 0.020, 0.030 + t, 0.020 + t))
+    lay.fluid.append(geo.Box(0.0, 0.0, 0.030, 0.020))
+    return make_scene("tank", vals, lay.build(), inner)
+
+
+def stepped_solver(scene, steps=2, dt=2e-4):
+    solver = Solver(scene)
+    solver.initialise()
+    for _ in range(steps):
+        solver.step(dt)
+    return solver
+
+
+def unknown_system(solver):
+    A, b = solver.matrix_scipy()
+    s = solver.state
+    unk = (s.kind.to_numpy() <= 1) & (s.surface.to_numpy() == 0)
+    return A[unk][:, unk].tocsc(), b[unk], unk
+
+
+def test_pressure_matrix_is_symmetric():
+    solver = stepped_solver(small_tank())
+    A, _, _ = unknown_system(solver)
+    assert A.shape[0] > 500
+    asym = abs(A - A.T).max()
+    assert asym <= 1e-12 * abs(A).max()
+
+
+def test_cg_matches_spsolve_to_1e8():
+    solver = stepped_solver(small_tank(cg_tol=1e-12))
+    A, b, unk = unknown_system(solver)
+    x_ref = spla.spsolve(A, b)
+    x = solver.state.x.to_numpy()[unk]
+    assert np.linalg.norm(x - x_ref) <= 1e-8 * np.linalg.norm(x_ref)
+    assert solver.last.cg_residual <= 1e-11
+
+
+def test_cg_reports_iterations_and_true_residual():
+    solver = stepped_solver(small_tank(cg_tol=1e-6))
+    A, b, unk = unknown_system(solver)
+    x = solver.state.x.to_numpy()[unk]
+    true_res = np.linalg.norm(b - A @ x) / np.linalg.norm(b)
+    assert 0 < solver.last.cg_iterations < solver.num.cg_max_iter
+    assert abs(true_res - solver.last.cg_residual) <= 1e-9
+    assert true_res <= 1e-6 * 1.01
+
+
+def test_cg_stops_at_iteration_cap():
+    solver = stepped_solver(small_tank(cg_tol=1e-14, cg_max_iter=5), steps=1)
+    assert solver.last.cg_iterations == 5
+    assert solver.last.cg_residual > 1e-14
+
+
+def test_fluid_without_free_surface_neither_fails_nor_hangs():
+    """A lidded, full tank: no Dirichlet row anywhere.  The compressibility term
+    keeps A definite and the solve converges; without it (alpha = 0, A singular)
+    the iteration cap still ends the solve, with finite values."""
+    scene = small_tank(closed=True, cg_max_iter=400)
+    solver = stepped_solver(scene, steps=3)
+    s = solver.state
+    fluid = s.kind.to_numpy() == 0
+    assert not s.surface.to_numpy()[fluid].any()
+    assert solver.count_nonfinite() == 0
+    assert solver.last.cg_residual <= scene.numerics.cg_tol
+
+    singular = stepped_solver(small_tank(closed=True, compressibility=0.0, cg_max_iter=400), steps=1)
+    assert singular.last.cg_iterations <= 400
+    assert np.all(np.isfinite(singular.state.p.to_numpy()))

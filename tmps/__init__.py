@@ -1,0 +1,7 @@
+"""tmps: a 2D Moving Particle Semi-implicit (MPS) fluid simulator with Taichi kernels.
+
+Data flows one way: a scene (numpy, host) -> particle state (Taichi fields)
+-> stage kernels (one per MPS stage) -> outputs (manifest, series, snapshots).
+"""
+
+__version__ = "0.1.0"

@@ -1,0 +1,101 @@
+"""The one place that calls ``ti.init``: architecture, precision, threads.
+
+Every other module asks this one for the real type (``real()``) and never
+initialises Taichi itself.  Taichi allows one ``ti.init`` per process (a second
+call invalidates every field), so ``init`` is idempotent for the same settings
+and refuses different ones.
+
+Choices
+-------
+arch
+    ``cpu`` (default), ``cuda``, ``vulkan``, ``metal`` or ``gpu`` (any GPU).
+    Also read from the ``TMPS_ARCH`` environment variable.  Taichi silently
+    falls back to the CPU when a GPU backend is missing; we refuse instead,
+    naming the arch.
+precision
+    ``f64`` (default) or ``f32`` for the particle state.  The pressure solve is
+    always f64 (TAICHI.md: in f32 the true CG residual stalls at 1e-5).
+threads
+    CPU thread count (``cpu_max_num_threads``); None lets Taichi use all cores.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+ARCHS = ("cpu", "cuda", "vulkan", "metal", "gpu")
+PRECISIONS = ("f64", "f32")
+
+
+class BackendError(RuntimeError):
+    """The requested Taichi backend cannot be used."""
+
+
+@dataclass(frozen=True)
+class Backend:
+    arch: str
+    precision: str
+    threads: int | None
+
+
+_current: Backend | None = None
+
+
+def resolve_arch(arch: str | None) -> str:
+    """The arch to use: the argument, else ``$TMPS_ARCH``, else ``cpu``."""
+    arch = (arch or os.environ.get("TMPS_ARCH") or "cpu").lower()
+    if arch not in ARCHS:
+        raise BackendError(f"arch {arch!r} is not one of {', '.join(ARCHS)}")
+    return arch
+
+
+def init(arch: str | None = None, precision: str = "f64", threads: int | None = None) -> Backend:
+    """Initialise Taichi once for this process and return the settings in force."""
+    global _current
+    arch = resolve_arch(arch)
+    if precision not in PRECISIONS:
+        raise BackendError(f"precision {precision!r} is not one of {', '.join(PRECISIONS)}")
+    if threads is not None and not (1 <= int(threads) <= 1024):
+        raise BackendError(f"threads = {threads} must be an integer in [1, 1024]")
+    wanted = Backend(arch, precision, None if threads is None else int(threads))
+    if _current is not None:
+        if wanted == _current or (wanted.threads is None and wanted.arch == _current.arch
+                                  and wanted.precision == _current.precision):
+            return _current
+        raise BackendError(
+            f"Taichi is already initialised as {_current}; {wanted} needs a new process "
+            "(one ti.init per process)")
+
+    import taichi as ti
+
+    kwargs = dict(
+        arch=getattr(ti, arch),
+        default_fp=ti.f64 if precision == "f64" else ti.f32,
+        default_ip=ti.i32,
+        offline_cache=True,
+        log_level=ti.WARN,
+        random_seed=0,
+    )
+    if arch == "cpu" and threads is not None:
+        kwargs["cpu_max_num_threads"] = int(threads)
+    ti.init(**kwargs)
+    got = ti.lang.impl.current_cfg().arch
+    if arch != "cpu" and got in (ti.x64, ti.arm64):
+        raise BackendError(
+            f"arch {arch!r} was requested but is not available on this machine "
+            "(Taichi fell back to the CPU); use --arch cpu")
+    _current = wanted
+    return _current
+
+
+def current() -> Backend:
+    """The settings in force; initialises the default backend if none is."""
+    return _current if _current is not None else init()
+
+
+def real():
+    """The Taichi real type of the particle state (f64 or f32)."""
+    import taichi as ti
+
+    return ti.f64 if current().precision == "f64" else ti.f32

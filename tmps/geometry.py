@@ -1,0 +1,201 @@
+"""Initial particle geometry, numpy only: lattices, regions, walls, tanks, pipes.
+
+Every particle of a scene sits on ONE global lattice anchored at the origin,
+so fluid and wall particles continue the same packing and an interior fluid
+particle next to a wall has exactly the lattice number density n0.
+
+Lattices (NOTES.md, section III.3)
+    square     x = (i + 1/2) l0,               y = (j + 1/2) l0
+    staggered  x = (i + 1/4 + (j mod 2)/2) l0, y = (j + 1/2) sqrt(3)/2 l0
+               (triangular packing: every nearest neighbour at l0; each
+               particle stands for sqrt(3)/2 l0^2 of area) [our reading]
+
+Walls are regions of solid material.  A lattice point inside a solid becomes
+    a pressure-wall particle (kind 1) if it lies within ``wall_depth`` of an
+        open lattice point (one inside the fluid-accessible region); these take
+        part in the pressure Poisson equation (NOTES.md, method item 8);
+    a dummy particle (kind 2) if it lies within ``wall_depth + dummy_depth``;
+        these only complete the number density;
+    nothing, deeper than that.
+``wall_depth`` defaults to the largest pressure radius and ``dummy_depth`` to
+the number-density radius, so every fluid particle near a wall has full
+support for every interaction radius and every pressure-wall particle has a
+full number density.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+FLUID, WALL, DUMMY = 0, 1, 2
+KIND_NAMES = {FLUID: "fluid", WALL: "wall", DUMMY: "dummy"}
+LATTICES = ("staggered", "square")
+
+
+def row_pitch(lattice: str, l0: float) -> float:
+    """Vertical distance between lattice rows (m)."""
+    if lattice not in LATTICES:
+        raise ValueError(f"lattice {lattice!r} is not one of {LATTICES}")
+    return l0 * (np.sqrt(3.0) / 2.0 if lattice == "staggered" else 1.0)
+
+
+def cell_area(lattice: str, l0: float) -> float:
+    """Area one particle stands for (m^2): l0^2 (square) or sqrt(3)/2 l0^2."""
+    return l0 * row_pitch(lattice, l0)
+
+
+def lattice_points(lattice: str, l0: float, lo, hi) -> np.ndarray:
+    """All points of the global lattice inside the box [lo, hi] (m), shape (M, 2)."""
+    h = row_pitch(lattice, l0)
+    j0, j1 = int(np.floor(lo[1] / h - 0.5)) - 1, int(np.ceil(hi[1] / h - 0.5)) + 1
+    i0, i1 = int(np.floor(lo[0] / l0)) - 2, int(np.ceil(hi[0] / l0)) + 2
+    j = np.arange(j0, j1 + 1)
+    i = np.arange(i0, i1 + 1)
+    jj, ii = np.meshgrid(j, i, indexing="ij")
+    shift = 0.25 + 0.5 * (jj % 2) if lattice == "staggered" else 0.5
+    x = (ii + shift) * l0
+    y = (jj + 0.5) * h
+    pts = np.stack([x.ravel(), y.ravel()], axis=1)
+    keep = ((pts[:, 0] >= lo[0]) & (pts[:, 0] <= hi[0]) & (pts[:, 1] >= lo[1]) & (pts[:, 1] <= hi[1]))
+    return pts[keep]
+
+
+@dataclass(frozen=True)
+class Box:
+    """Axis-aligned rectangle [x0, x1] x [y0, y1] (m)."""
+
+    x0: float
+    y0: float
+    x1: float
+    y1: float
+
+    def contains(self, pts: np.ndarray) -> np.ndarray:
+        return ((pts[:, 0] > self.x0) & (pts[:, 0] < self.x1)
+                & (pts[:, 1] > self.y0) & (pts[:, 1] < self.y1))
+
+    @property
+    def bounds(self):
+        return (self.x0, self.y0), (self.x1, self.y1)
+
+
+@dataclass(frozen=True)
+class Ellipse:
+    """Ellipse centred at (xc, yc) with semi-axes (a, b) (m)."""
+
+    xc: float
+    yc: float
+    a: float
+    b: float
+
+    def contains(self, pts: np.ndarray) -> np.ndarray:
+        return ((pts[:, 0] - self.xc) / self.a) ** 2 + ((pts[:, 1] - self.yc) / self.b) ** 2 < 1.0
+
+    @property
+    def bounds(self):
+        return (self.xc - self.a, self.yc - self.b), (self.xc + self.a, self.yc + self.b)
+
+
+@dataclass
+class ParticleSet:
+    """Host-side initial particle arrays: positions (m), velocities (m/s), kinds."""
+
+    pos: np.ndarray
+    vel: np.ndarray
+    kind: np.ndarray
+
+    def counts(self) -> dict[str, int]:
+        return {name: int(np.sum(self.kind == k)) for k, name in KIND_NAMES.items()}
+
+    def __len__(self) -> int:
+        return len(self.kind)
+
+
+@dataclass
+class Layout:
+    """A scene's regions, turned into particles by ``build``.
+
+    fluid: regions filled with fluid at t = 0 (minus ``exclude``);
+    open: the fluid-accessible region (fluid plus air), used to find wall depth;
+    solid: wall material (wins over fluid and open).
+    """
+
+    l0: float
+    lattice: str = "staggered"
+    wall_depth: float = 4.0  # in l0
+    dummy_depth: float = 2.1  # in l0
+    fluid: list = field(default_factory=list)
+    exclude: list = field(default_factory=list)
+    open: list = field(default_factory=list)
+    solid: list = field(default_factory=list)
+
+    def build(self) -> ParticleSet:
+        shapes = self.fluid + self.open + self.solid
+        if not shapes:
+            raise ValueError("the layout has no regions")
+        lo = np.min([s.bounds[0] for s in shapes], axis=0) - self.l0
+        hi = np.max([s.bounds[1] for s in shapes], axis=0) + self.l0
+        pts = lattice_points(self.lattice, self.l0, lo, hi)
+        in_solid = _any(self.solid, pts)
+        in_fluid = _any(self.fluid, pts) & ~_any(self.exclude, pts) & ~in_solid
+        in_open = (_any(self.open, pts) | in_fluid) & ~in_solid
+        kind = np.full(len(pts), -1, dtype=np.int8)
+        kind[in_fluid] = FLUID
+        if in_solid.any():
+            if not in_open.any():
+                raise ValueError("walls without any open region next to them")
+            from scipy.spatial import cKDTree
+
+            depth, _ = cKDTree(pts[in_open]).query(pts[in_solid])
+            eps = 1e-6 * self.l0
+            k = np.full(len(depth), -1, dtype=np.int8)
+            k[depth <= (self.wall_depth + self.dummy_depth) * self.l0 + eps] = DUMMY
+            k[depth <= self.wall_depth * self.l0 + eps] = WALL
+            kind[in_solid] = k
+        keep = kind >= 0
+        # order: fluid first, then walls, then dummies (stable within a kind)
+        pos, kind = pts[keep], kind[keep]
+        order = np.argsort(kind, kind="stable")
+        pos, kind = pos[order], kind[order]
+        return ParticleSet(pos=pos, vel=np.zeros_like(pos), kind=kind)
+
+
+def _any(shapes, pts) -> np.ndarray:
+    out = np.zeros(len(pts), dtype=bool)
+    for s in shapes:
+        out |= s.contains(pts)
+    return out
+
+
+def tank(layout: Layout, width: float, height: float, thickness: float) -> Box:
+    """Add an open-topped tank with inner box [0, width] x [0, height] (m).
+
+    ``thickness`` (m) is the wall material's thickness; the layout keeps only
+    as many layers as ``wall_depth + dummy_depth`` needs.  Returns the inner box.
+    """
+    inner = Box(0.0, 0.0, width, height)
+    layout.open.append(inner)
+    layout.solid += [
+        Box(-thickness, -thickness, 0.0, height),  # left wall
+        Box(width, -thickness, width + thickness, height),  # right wall
+        Box(-thickness, -thickness, width + thickness, 0.0),  # floor
+    ]
+    return inner
+
+
+def vertical_pipe(layout: Layout, x_centre: float, inner_width: float, wall: float,
+                  y_bottom: float, y_top: float) -> Box:
+    """Add a vertical pipe (two walls, fluid-accessible on both faces).
+
+    The pipe's inner channel is [x_centre -+ inner_width/2] x [y_bottom, y_top]
+    (m); each wall is ``wall`` thick.  Returns the inner channel box.
+    """
+    xl, xr = x_centre - inner_width / 2.0, x_centre + inner_width / 2.0
+    layout.solid += [Box(xl - wall, y_bottom, xl, y_top), Box(xr, y_bottom, xr + wall, y_top)]
+    return Box(xl, y_bottom, xr, y_top)
+
+
+def wall_layers_needed(re_pressure: float, re_density: float) -> tuple[float, float]:
+    """(wall_depth, dummy_depth) in l0 for the given largest radii (in l0)."""
+    return float(re_pressure), float(re_density)

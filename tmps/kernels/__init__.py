@@ -1,0 +1,8 @@
+"""Taichi kernels, one module per MPS stage.
+
+Every kernel takes its fields and constants as arguments (no module globals),
+loops over particles ``i`` and gathers from neighbours ``j`` with the fixed
+pair names ``x_ij = x[j] - x[i]``, ``r_ij = |x_ij|``, ``w_ij = w(r_ij)``.
+Each particle writes only its own entries, so results do not depend on the
+thread count or scheduling (no float atomics feed the physics).
+"""

@@ -1,0 +1,50 @@
+"""Pressure gradient and the velocity / position correction (NOTES.md items 4, 7).
+
+    <grad p>_i = (d / n0) sum_j (p_j - p_hat_i) x_ij w(r_ij) / r_ij^2   (paper eq. 4)
+
+at re = re_grad over non-dummy neighbours, p_hat_i = min(p_i, p_j) over the
+same neighbours (Koshizuka and Oka 1996).  Then for fluid particles
+    u' = -(dt / rho) <grad p>_i,   u = u* + u',   x = x* + dt u'.
+"""
+
+import taichi as ti
+
+from .weight import w
+
+FLUID, DUMMY = 0, 2
+
+
+@ti.kernel
+def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(), start: ti.template(),
+                      nbr: ti.template(), re: float, wk: ti.template(), c_grad: float, dvel: ti.template()):
+    """dvel_i = -c_grad sum_j (p_j - p_hat_i) x_ij w_ij / r_ij^2;  c_grad = (dt/rho) d/n0."""
+    for i in pos:
+        du = ti.Vector([0.0, 0.0])
+        if kind[i] == FLUID:
+            p_hat = p[i]
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if kind[j] != DUMMY:
+                    r_ij = (pos[j] - pos[i]).norm()
+                    if r_ij < re:
+                        p_hat = ti.min(p_hat, p[j])
+            g = ti.Vector([0.0, 0.0])
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if kind[j] != DUMMY:
+                    x_ij = pos[j] - pos[i]
+                    r2 = x_ij.dot(x_ij)
+                    if r2 > 0.0:
+                        g += (p[j] - p_hat) * x_ij * w(ti.sqrt(r2), re, wk) / r2
+            du = -c_grad * g
+        dvel[i] = du
+
+
+@ti.kernel
+def apply_velocity_change(pos: ti.template(), vel: ti.template(), kind: ti.template(), dvel: ti.template(),
+                          dt: float):
+    """u += du, x += dt du for fluid particles (pressure correction and collisions)."""
+    for i in pos:
+        if kind[i] == FLUID:
+            vel[i] += dvel[i]
+            pos[i] += dt * dvel[i]

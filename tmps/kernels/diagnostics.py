@@ -1,0 +1,31 @@
+"""Reductions for the time-step control and the health checks.
+
+Only order-independent reductions (max, integer counts) are done here, so the
+results are deterministic whatever the thread count.
+"""
+
+import taichi as ti
+
+FLUID, GHOST = 0, 3
+
+
+@ti.kernel
+def max_fluid_speed(vel: ti.template(), kind: ti.template()) -> float:
+    """max |u_i| over fluid particles (m/s)."""
+    m = 0.0
+    for i in vel:
+        if kind[i] == FLUID:
+            ti.atomic_max(m, vel[i].norm())
+    return m
+
+
+@ti.kernel
+def count_nonfinite(pos: ti.template(), vel: ti.template(), p: ti.template(), kind: ti.template()) -> ti.i32:
+    """Number of active particles with a NaN or inf in position, velocity or pressure."""
+    n = 0
+    for i in pos:
+        if kind[i] != GHOST:
+            s = pos[i].sum() + vel[i].sum() + p[i]
+            bad = ti.math.isnan(s) or ti.math.isinf(s)
+            n += ti.cast(bad, ti.i32)
+    return n

@@ -1,0 +1,182 @@
+"""Neighbour search: a cell grid and a Verlet list in CSR form.
+
+The list of particle i holds every active particle j != i with
+|x_ij| < r_list = (re_max + skin) l0 at build time.  Every stage recomputes
+r_ij from the current positions and applies its own radius, so the list only
+has to be a superset: it stays valid while no particle has moved more than
+skin/2 since the build (Verlet 1967).  ``NeighbourList.update`` rebuilds it
+when that bound is reached.
+
+Only fluid and pressure-wall particles get a list (dummies compute nothing).
+
+Determinism: the cell binning is a serial counting sort in particle order, and
+each particle fills its own list segment walking cells in a fixed order, so
+the order of j in every list (and so every floating-point sum) is the same on
+every run and thread count.
+"""
+
+
+import numpy as np
+import taichi as ti
+
+from .. import backend
+
+FLUID, WALL, DUMMY, GHOST = 0, 1, 2, 3
+
+
+@ti.func
+def cell_xy(x, origin, inv_h, nx: ti.i32, ny: ti.i32):
+    """Cell coordinates of point x, clamped to the grid."""
+    cx = ti.cast(ti.floor((x[0] - origin[0]) * inv_h), ti.i32)
+    cy = ti.cast(ti.floor((x[1] - origin[1]) * inv_h), ti.i32)
+    return ti.math.clamp(cx, 0, nx - 1), ti.math.clamp(cy, 0, ny - 1)
+
+
+@ti.kernel
+def bin_particles(pos: ti.template(), kind: ti.template(), origin: ti.math.vec2, inv_h: float,
+                  nx: ti.i32, ny: ti.i32, cell_start: ti.template(), cell_ids: ti.template()):
+    """Counting sort of active particles into cells (serial, deterministic)."""
+    ti.loop_config(serialize=True)
+    for _ in range(1):
+        for c in range(nx * ny + 1):
+            cell_start[c] = 0
+        for i in range(pos.shape[0]):
+            if kind[i] != GHOST:
+                cx, cy = cell_xy(pos[i], origin, inv_h, nx, ny)
+                cell_start[cy * nx + cx + 1] += 1
+        for c in range(nx * ny):
+            cell_start[c + 1] += cell_start[c]
+        # cell_start[c] is now the first slot of cell c; fill in particle order
+        for m in range(nx * ny):
+            c = nx * ny - m
+            cell_start[c] = cell_start[c - 1]
+        for i in range(pos.shape[0]):
+            if kind[i] != GHOST:
+                cx, cy = cell_xy(pos[i], origin, inv_h, nx, ny)
+                c = cy * nx + cx + 1
+                cell_ids[cell_start[c]] = i
+                cell_start[c] += 1
+        cell_start[0] = 0
+
+
+@ti.kernel
+def count_neighbours(pos: ti.template(), kind: ti.template(), origin: ti.math.vec2, inv_h: float,
+                     nx: ti.i32, ny: ti.i32, cell_start: ti.template(), cell_ids: ti.template(),
+                     r_list: float, count: ti.template()):
+    """count[i] = number of j within r_list of particle i (fluid and wall i only)."""
+    for i in pos:
+        n = 0
+        if kind[i] == FLUID or kind[i] == WALL:
+            cx, cy = cell_xy(pos[i], origin, inv_h, nx, ny)
+            for dy in range(-1, 2):
+                for dx in range(-1, 2):
+                    ux, uy = cx + dx, cy + dy
+                    if 0 <= ux < nx and 0 <= uy < ny:
+                        c = uy * nx + ux
+                        for s in range(cell_start[c], cell_start[c + 1]):
+                            j = cell_ids[s]
+                            x_ij = pos[j] - pos[i]
+                            ok = j != i and x_ij.dot(x_ij) < r_list * r_list
+                            n += ti.cast(ok, ti.i32)
+        count[i] = n
+
+
+@ti.kernel
+def exclusive_scan(count: ti.template(), start: ti.template()) -> ti.i32:
+    """start[i] = sum_{k<i} count[k]; start[N] = total, returned (serial)."""
+    ti.loop_config(serialize=True)
+    for _ in range(1):
+        start[0] = 0
+        for i in range(count.shape[0]):
+            start[i + 1] = start[i] + count[i]
+    return start[count.shape[0]]
+
+
+@ti.kernel
+def fill_neighbours(pos: ti.template(), kind: ti.template(), origin: ti.math.vec2, inv_h: float,
+                    nx: ti.i32, ny: ti.i32, cell_start: ti.template(), cell_ids: ti.template(),
+                    r_list: float, start: ti.template(), nbr: ti.template(), pos_ref: ti.template()):
+    """Write the neighbours of i into nbr[start[i]:start[i+1]] and remember x_i."""
+    for i in pos:
+        pos_ref[i] = pos[i]
+        if kind[i] == FLUID or kind[i] == WALL:
+            k = start[i]
+            cx, cy = cell_xy(pos[i], origin, inv_h, nx, ny)
+            for dy in range(-1, 2):
+                for dx in range(-1, 2):
+                    ux, uy = cx + dx, cy + dy
+                    if 0 <= ux < nx and 0 <= uy < ny:
+                        c = uy * nx + ux
+                        for s in range(cell_start[c], cell_start[c + 1]):
+                            j = cell_ids[s]
+                            x_ij = pos[j] - pos[i]
+                            if j != i and x_ij.dot(x_ij) < r_list * r_list:
+                                nbr[k] = j
+                                k += 1
+
+
+@ti.kernel
+def max_displacement(pos: ti.template(), pos_ref: ti.template(), kind: ti.template()) -> float:
+    """Largest distance (m) any active particle moved since the last build."""
+    d2 = 0.0
+    for i in pos:
+        if kind[i] != GHOST:
+            x = pos[i] - pos_ref[i]
+            ti.atomic_max(d2, x.dot(x))  # max is order-independent: deterministic
+    return ti.sqrt(d2)
+
+
+class NeighbourList:
+    """Cell grid plus CSR Verlet list over a fixed grid box.
+
+    ``origin`` and ``extent`` (m) bound the grid; particles outside are
+    clamped into the border cells (still correct, only slower; the health
+    checks deactivate particles that leave the domain).
+    """
+
+    def __init__(self, n: int, r_list: float, skin: float, origin, extent, capacity_per_particle: int = 80):
+        real = backend.real()
+        self.n = n
+        self.r_list = float(r_list)  # m
+        self.skin = float(skin)  # m
+        self.h = self.r_list  # cell size (m): a 3x3 block covers r_list
+        self.origin = np.asarray(origin, dtype=np.float64)
+        ext = np.asarray(extent, dtype=np.float64)
+        self.nx = max(1, int(np.ceil(ext[0] / self.h)))
+        self.ny = max(1, int(np.ceil(ext[1] / self.h)))
+        self.cell_start = ti.field(ti.i32, self.nx * self.ny + 1)
+        self.cell_ids = ti.field(ti.i32, n)
+        self.count = ti.field(ti.i32, n)
+        self.start = ti.field(ti.i32, n + 1)
+        self.capacity = max(1, n * capacity_per_particle)
+        self.nbr = ti.field(ti.i32, self.capacity)
+        self.pos_ref = ti.Vector.field(2, real, n)
+        self.builds = 0
+        self.total = 0
+
+    def _grid_args(self):
+        return (ti.math.vec2(*self.origin), 1.0 / self.h, self.nx, self.ny, self.cell_start, self.cell_ids)
+
+    def build(self, pos, kind) -> None:
+        """Rebuild the list at the current positions."""
+        bin_particles(pos, kind, *self._grid_args())
+        count_neighbours(pos, kind, *self._grid_args(), self.r_list, self.count)
+        self.total = int(exclusive_scan(self.count, self.start))
+        if self.total > self.capacity:
+            self.capacity = int(self.total * 1.25) + 1
+            self.nbr = ti.field(ti.i32, self.capacity)  # new field: kernels recompile once
+        fill_neighbours(pos, kind, *self._grid_args(), self.r_list, self.start, self.nbr, self.pos_ref)
+        self.builds += 1
+
+    def update(self, pos, kind) -> bool:
+        """Rebuild if some particle moved more than skin/2 since the last build."""
+        if self.builds == 0 or 2.0 * max_displacement(pos, self.pos_ref, kind) >= self.skin:
+            self.build(pos, kind)
+            return True
+        return False
+
+    def host_lists(self) -> list[np.ndarray]:
+        """The lists as numpy arrays (for tests)."""
+        start = self.start.to_numpy()
+        nbr = self.nbr.to_numpy()
+        return [nbr[start[i]:start[i + 1]] for i in range(self.n)]

@@ -1,0 +1,129 @@
+"""The pressure Poisson equation (paper eq. 7, restored in NOTES.md):
+
+    <lap p>_i = -(gamma rho / dt^2) (n*_i - n0) / n0
+
+with the MPS Laplacian (eq. 5) at re = re_lap,
+    <lap p>_i = (2d / (lambda n0)) sum_j (p_j - p_i) w(r_ij),
+written as the symmetric system A p = b over the unknowns (fluid and
+pressure-wall particles not judged at the free surface):
+
+    A_ii = c sum_{j non-dummy} w_ij + alpha rho / dt^2
+    A_ij = -c w_ij                     (j an unknown)
+    b_i  = gamma (rho / dt^2) (n*_i - n0) / n0              (source = pnd)
+    b_i  = gamma (rho / dt^2) (n*_i - n0) / n0
+           - (1 - gamma) (rho / dt) <div u*>_i              (source = mixed)
+
+c = 2d/(lambda n0).  Surface particles are Dirichlet p = 0: they keep their
+w in the diagonal and drop out of the row.  Dummy particles take no part
+(Koshizuka's textbook MPS).  gamma is the source relaxation (``relax``,
+textbook 0.2, for the pnd source; ``mixed_gamma`` for the mixed one) and alpha the artificial compressibility (``compressibility``,
+Ikeda et al. 2001), both documented stabilisers.  alpha > 0 also keeps A
+non-singular for a fluid cluster that touches no free surface.
+
+Rows of non-unknowns are the identity with b = 0, so the solver can treat
+every particle index as a row.
+"""
+
+import taichi as ti
+
+from .weight import w
+
+FLUID, WALL, DUMMY, GHOST = 0, 1, 2, 3
+
+
+@ti.func
+def is_unknown(kind, surface, i):
+    return (kind[i] == FLUID or kind[i] == WALL) and surface[i] == 0
+
+
+@ti.kernel
+def velocity_divergence(pos: ti.template(), vel: ti.template(), kind: ti.template(), start: ti.template(),
+                        nbr: ti.template(), re: float, wk: ti.template(), c_div: float, div: ti.template()):
+    """<div u>_i = (d/n0) sum_j (u_j - u_i) . x_ij w_ij / r_ij^2 over all neighbours (1/s).
+
+    c_div = d/n0 at re.  The MPS divergence (Koshizuka and Oka 1996), used by
+    the mixed source term."""
+    for i in pos:
+        s = 0.0
+        if kind[i] == FLUID or kind[i] == WALL:
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                x_ij = pos[j] - pos[i]
+                r2 = x_ij.dot(x_ij)
+                if r2 > 0.0:
+                    s += (vel[j] - vel[i]).dot(x_ij) * w(ti.sqrt(r2), re, wk) / r2
+        div[i] = c_div * s
+
+
+@ti.kernel
+def source_term(kind: ti.template(), surface: ti.template(), nd: ti.template(), div: ti.template(), n0: float,
+                coef_pnd: ti.f64, coef_div: ti.f64, b: ti.template()):
+    """b_i = coef_pnd (n*_i - n0)/n0 - coef_div <div u*>_i  (Pa/m^2).
+
+    pnd source (paper eq. 7 with relaxation): coef_pnd = gamma rho/dt^2, coef_div = 0.
+    mixed source (Tanaka and Masunaga 2010, J. Comput. Phys. 229, 4279):
+    coef_pnd = gamma rho/dt^2, coef_div = (1 - gamma) rho/dt."""
+    for i in b:
+        v = 0.0
+        if is_unknown(kind, surface, i):
+            v = coef_pnd * (ti.cast(nd[i], ti.f64) - n0) / n0 - coef_div * ti.cast(div[i], ti.f64)
+        b[i] = v
+
+
+@ti.kernel
+def count_row_entries(pos: ti.template(), kind: ti.template(), surface: ti.template(), start: ti.template(),
+                      nbr: ti.template(), re: float, count: ti.template()):
+    """count[i] = off-diagonal entries of row i (unknown j within re)."""
+    for i in pos:
+        n = 0
+        if is_unknown(kind, surface, i):
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                r_ij = (pos[j] - pos[i]).norm()
+                n += ti.cast(r_ij < re and is_unknown(kind, surface, j), ti.i32)
+        count[i] = n
+
+
+@ti.kernel
+def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(), start: ti.template(),
+                nbr: ti.template(), re: float, wk: ti.template(), c_lap: ti.f64, diag_extra: ti.f64,
+                a_start: ti.template(), a_col: ti.template(), a_val: ti.template(), diag: ti.template()):
+    """The rows of A in CSR (a_start, a_col, a_val) and its diagonal ``diag``.
+
+    c_lap = 2d/(lambda n0) (1/m^2); diag_extra = alpha rho / dt^2 (1/m^2)."""
+    for i in pos:
+        if is_unknown(kind, surface, i):
+            d = diag_extra
+            k_out = a_start[i]
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if kind[j] != DUMMY:
+                    r_ij = (pos[j] - pos[i]).norm()
+                    a_ij = c_lap * ti.cast(w(r_ij, re, wk), ti.f64)
+                    if r_ij < re:
+                        d += a_ij
+                        if is_unknown(kind, surface, j):
+                            a_col[k_out] = j
+                            a_val[k_out] = -a_ij
+                            k_out += 1
+            diag[i] = d
+        else:
+            diag[i] = 1.0
+
+
+@ti.kernel
+def mask_unknowns(kind: ti.template(), surface: ti.template(), x: ti.template()):
+    """x_i = 0 where i is not an unknown (Dirichlet p = 0, dummies, ghosts)."""
+    for i in x:
+        if not is_unknown(kind, surface, i):
+            x[i] = 0.0
+
+
+@ti.kernel
+def store_pressure(x: ti.template(), kind: ti.template(), clamp_negative: ti.i32, p: ti.template()):
+    """p_i = x_i, or max(x_i, 0) with the negative-pressure clamp (textbook MPS)."""
+    for i in p:
+        v = x[i]
+        if clamp_negative != 0 and v < 0.0:
+            v = 0.0
+        p[i] = ti.cast(v, p.dtype)

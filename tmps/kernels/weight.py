@@ -1,0 +1,67 @@
+"""Weight functions and the lattice constants n0 and lambda.
+
+paper   w(r) = 1 - r^2/re^2        for r < re   (paper eq. 1)
+classic w(r) = re/r - 1            for r < re   (Koshizuka and Oka 1996)
+
+n0 (NOTES.md item 2) and lambda (item 5) are taken from an interior particle
+of the perfect initial lattice, once per interaction radius, on the host.
+"""
+
+
+from dataclasses import dataclass
+
+import numpy as np
+import taichi as ti
+
+from .. import geometry
+
+WEIGHTS = {"paper": 0, "classic": 1}
+
+
+@ti.func
+def w(r, re, wk: ti.template()):
+    """Weight of a pair at distance r (m) for radius re (m); wk = WEIGHTS[name]."""
+    out = 0.0
+    if r > 0.0 and r < re:
+        if ti.static(wk == 0):
+            out = 1.0 - (r * r) / (re * re)
+        else:
+            out = re / r - 1.0
+    return out
+
+
+def w_host(r: np.ndarray, re: float, weight: str) -> np.ndarray:
+    """numpy twin of ``w`` for host-side constants and tests."""
+    r = np.asarray(r, dtype=np.float64)
+    out = np.zeros_like(r)
+    m = (r < re) & (r > 0)
+    if weight == "paper":
+        out[m] = 1.0 - r[m] ** 2 / re**2
+    elif weight == "classic":
+        out[m] = re / r[m] - 1.0
+    else:
+        raise ValueError(f"weight {weight!r} is not one of {tuple(WEIGHTS)}")
+    return out
+
+
+@dataclass(frozen=True)
+class LatticeConstants:
+    """n0 and lambda of one interaction radius on one lattice."""
+
+    re: float  # m
+    n0: float  # sum_j w(r_ij) of an interior particle
+    lam: float  # lambda = sum r^2 w / sum w  (m^2)
+
+
+def lattice_constants(lattice: str, l0: float, re_l0: float, weight: str) -> LatticeConstants:
+    """n0 and lambda for radius ``re_l0`` (in l0) from the perfect lattice (NOTES.md 2, 5)."""
+    re = re_l0 * l0
+    span = re + 2 * l0
+    pts = geometry.lattice_points(lattice, l0, (-span, -span), (span, span))
+    # the lattice point nearest the origin is an interior particle
+    c = pts[np.argmin(np.sum(pts**2, axis=1))]
+    r = np.linalg.norm(pts - c, axis=1)
+    wr = w_host(r, re, weight)
+    n0 = float(np.sum(wr))
+    lam = float(np.sum(r**2 * wr) / n0)
+    return LatticeConstants(re=re, n0=n0, lam=lam)

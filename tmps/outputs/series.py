@@ -1,0 +1,64 @@
+"""``series.csv``: one row per output interval, columns fixed by the first row.
+
+Rows are kept in memory and the whole file is rewritten atomically on
+``flush`` (every few seconds of wall time and at the end), so the file on disk
+is always complete.  Columns: ``t`` (s), ``step``, ``dt`` (s),
+``cg_iterations``, ``cg_residual``, ``max_speed`` (m/s), then the scene's
+observables in the order the scene returns them.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .files import atomic_write_text
+
+
+class SeriesWriter:
+    def __init__(self, path: str | Path, flush_every_s: float = 2.0):
+        self.path = Path(path)
+        self.columns: list[str] | None = None
+        self.lines: list[str] = []
+        self.flush_every_s = flush_every_s
+        self._last_flush = time.monotonic()
+
+    def add(self, row: dict) -> None:
+        if self.columns is None:
+            self.columns = list(row)
+        missing = [c for c in self.columns if c not in row]
+        if missing:
+            raise KeyError(f"series row lacks columns {missing}")
+        self.lines.append(",".join(_fmt(row[c]) for c in self.columns))
+        if time.monotonic() - self._last_flush > self.flush_every_s:
+            self.flush()
+
+    def flush(self) -> None:
+        if self.columns is None:
+            return
+        atomic_write_text(self.path, ",".join(self.columns) + "\n" + "\n".join(self.lines) + "\n")
+        self._last_flush = time.monotonic()
+
+    def load_existing(self) -> None:
+        """Continue an existing file (resume): keep its header and rows."""
+        text = self.path.read_text().splitlines()
+        self.columns = text[0].split(",")
+        self.lines = [line for line in text[1:] if line]
+
+
+def _fmt(v) -> str:
+    if isinstance(v, (int, np.integer)) and not isinstance(v, bool):
+        return str(int(v))
+    v = float(v)
+    return "nan" if math.isnan(v) else repr(v)
+
+
+def read_series(path: str | Path) -> dict[str, np.ndarray]:
+    """``series.csv`` as a dict of float arrays by column name."""
+    path = Path(path)
+    header = path.read_text().splitlines()[0].split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {name: data[:, k] for k, name in enumerate(header)}

@@ -1,0 +1,38 @@
+"""``snapshots/snap_NNNNNN.npz``: the particle state at output times.
+
+Arrays: ``t`` (s), ``step``, ``pos`` (N, 2) m, ``vel`` (N, 2) m/s, ``p`` (N,) Pa,
+``n`` (N,) number density, ``kind`` (N,) int8 (0 fluid, 1 pressure wall,
+2 dummy, 3 ghost = deactivated), ``surface`` (N,) bool, ``l0`` (m).
+Written atomically, numbered in time order.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .files import atomic_savez
+
+
+class SnapshotWriter:
+    def __init__(self, folder: str | Path, l0: float):
+        self.folder = Path(folder)
+        self.l0 = float(l0)
+        self.index = 0
+
+    def write(self, t: float, step: int, state: dict) -> Path:
+        path = self.folder / f"snap_{self.index:06d}.npz"
+        atomic_savez(path, t=np.float64(t), step=np.int64(step), l0=np.float64(self.l0),
+                     **{k: state[k] for k in ("pos", "vel", "p", "n", "kind", "surface")})
+        self.index += 1
+        return path
+
+
+def list_snapshots(run_dir: str | Path) -> list[Path]:
+    return sorted((Path(run_dir) / "snapshots").glob("snap_*.npz"))
+
+
+def load_snapshot(path: str | Path) -> dict[str, np.ndarray]:
+    with np.load(path) as z:
+        return {k: z[k] for k in z.files}

@@ -1,0 +1,242 @@
+"""Typed, range-checked parameters, and the typed groups the solver reads.
+
+A scene declares its parameters as ``Param`` objects (default, unit, range,
+documentation).  Everything a user passes (``--set NAME=VALUE``, ``--l0``,
+presets) goes through ``resolve`` before any kernel compiles, so a typo or an
+out-of-range value is refused with a message naming the parameter and what it
+accepts.
+
+The flat, resolved mapping is then split into small frozen dataclasses
+(``Physics``, ``Numerics``) that the stepper reads; nothing downstream reads
+the flat mapping.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
+
+
+class ParameterError(ValueError):
+    """A parameter is unknown, of the wrong type or out of range."""
+
+
+@dataclass(frozen=True)
+class Param:
+    """One parameter: default value, unit, allowed values and a one-line doc.
+
+    ``kind`` is one of ``float``, ``int``, ``bool``, ``str`` or ``dt`` (a float
+    or the string ``auto``).  ``bounds`` is an inclusive (lo, hi) range for
+    numbers; ``choices`` the allowed strings.
+    """
+
+    default: Any
+    unit: str = ""
+    doc: str = ""
+    bounds: tuple[float, float] | None = None
+    choices: tuple[str, ...] | None = None
+    kind: str = ""
+
+    def __post_init__(self):
+        if not self.kind:
+            d = self.default
+            k = ("bool" if isinstance(d, bool) else "int" if isinstance(d, int)
+                 else "float" if isinstance(d, float) else "str")
+            object.__setattr__(self, "kind", k)
+
+    def accepts(self) -> str:
+        """Human-readable description of the allowed values."""
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind == "str":
+            return "one of " + ", ".join(self.choices) if self.choices else "a string"
+        what = {"int": "an integer", "float": "a number", "dt": "'auto' or a number"}[self.kind]
+        if self.bounds:
+            what += f" in [{self.bounds[0]:g}, {self.bounds[1]:g}]"
+        if self.unit:
+            what += f" ({self.unit})"
+        return what
+
+    def coerce(self, name: str, value: Any) -> Any:
+        """Convert ``value`` (a Python value or a command-line string) and check it."""
+        bad = ParameterError(f"parameter {name!r} = {value!r}: must be {self.accepts()}")
+        if self.kind == "bool":
+            if isinstance(value, bool):
+                return value
+            if isinstance(value, str) and value.lower() in ("true", "1", "yes", "on", "false", "0", "no", "off"):
+                return value.lower() in ("true", "1", "yes", "on")
+            raise bad
+        if self.kind == "str":
+            if not isinstance(value, str) or (self.choices and value not in self.choices):
+                raise bad
+            return value
+        if self.kind == "dt" and isinstance(value, str) and value.lower() == "auto":
+            return "auto"
+        try:
+            if isinstance(value, bool):
+                raise TypeError
+            if self.kind == "int":
+                if isinstance(value, float) and not value.is_integer():
+                    raise TypeError
+                v = int(value)
+            else:
+                v = float(value)
+        except (TypeError, ValueError):
+            raise bad from None
+        if isinstance(v, float) and not math.isfinite(v):
+            raise bad
+        if self.bounds and not (self.bounds[0] <= v <= self.bounds[1]):
+            raise bad
+        return v
+
+
+# Parameters every scene has.  Scenes override defaults with ``common(...)``.
+COMMON: dict[str, Param] = {
+    # -- particles and time
+    "l0": Param(2.0e-3, "m", "particle diameter = initial spacing", (5.0e-5, 0.1)),
+    "lattice": Param("staggered", "", "initial lattice: staggered (triangular, row pitch sqrt(3)/2 l0) or square",
+                     choices=("staggered", "square")),
+    "t_end": Param(1.0, "s", "simulated end time", (0.0, 1.0e4)),
+    "dt": Param("auto", "s", "time step: a fixed value or 'auto' (CFL-adaptive)", (1.0e-8, 1.0), kind="dt"),
+    "courant": Param(0.2, "", "Courant number for --dt auto: dt <= courant l0 / u_max", (0.01, 1.0)),
+    "dt_max": Param(1.0e-3, "s", "upper bound of the adaptive time step", (1.0e-8, 1.0)),
+    # -- physics
+    "rho": Param(1000.0, "kg/m^3", "fluid density", (1.0, 1.0e5)),
+    "nu": Param(1.0e-6, "m^2/s", "kinematic viscosity", (0.0, 10.0)),
+    "g": Param(9.81, "m/s^2", "gravity (acts along -y)", (0.0, 1000.0)),
+    # -- kernels and radii (multiples of l0), paper values by default
+    "weight": Param("classic", "", "weight function: classic = re/r - 1 (Koshizuka and Oka 1996), paper = 1 - r^2/re^2 (eq. 1)",
+                    choices=("paper", "classic")),
+    "re_pnd": Param(2.1, "l0", "radius of number density and source term", (1.0, 6.0)),
+    "re_grad": Param(4.0, "l0", "radius of the pressure gradient", (1.0, 6.0)),
+    "re_lap": Param(4.0, "l0", "radius of the Laplacian in the pressure Poisson equation", (1.0, 6.0)),
+    "re_visc": Param(2.1, "l0", "radius of the viscosity Laplacian", (1.0, 6.0)),
+    # -- free-surface judgement (paper section III.4)
+    "surface_rule": Param("and", "", "free-surface rule: and (density and quadrant, our reading), "
+                          "density (classic n* < beta n0), quadrant (annulus test only)",
+                          choices=("and", "density", "quadrant")),
+    "beta": Param(0.97, "", "density threshold: surface if n* < beta n0", (0.5, 1.0)),
+    "quad_inner": Param(2.1, "l0", "inner radius of the quadrant-test annulus", (0.0, 6.0)),
+    "quad_outer": Param(4.0, "l0", "outer radius of the quadrant-test annulus", (1.0, 6.0)),
+    "quad_min": Param(8, "", "surface if some quadrant of the annulus holds this many particles or fewer",
+                      (0, 100)),
+    # -- pressure Poisson equation and its stabilisers
+    "source": Param("mixed", "", "PPE source term: pnd = paper eq. 7 (number density, relaxed by relax); "
+                    "mixed = Tanaka and Masunaga 2010 (velocity divergence + mixed_gamma x number density)",
+                    choices=("mixed", "pnd")),
+    "mixed_gamma": Param(0.01, "", "weight of the number-density part of the mixed source", (0.0, 1.0)),
+    "relax": Param(0.2, "", "source-term relaxation gamma (Koshizuka 1997 textbook; paper eq. 7 has 1)",
+                   (0.0, 1.0)),
+    "compressibility": Param(0.45e-9, "1/Pa", "artificial compressibility alpha on the PPE diagonal "
+                             "(Ikeda et al. 2001; 0 = off)", (0.0, 1.0e-3)),
+    "clamp_negative": Param(True, "", "set negative pressures to 0 after the solve (textbook MPS)"),
+    "collision": Param(True, "", "collision model for particles closer than collision_distance "
+                       "(Lee et al. 2011; textbook MPS)"),
+    "collision_distance": Param(0.5, "l0", "collision model distance", (0.0, 1.0)),
+    "restitution": Param(0.2, "", "collision model coefficient of restitution", (0.0, 1.0)),
+    "cg_tol": Param(1.0e-6, "", "CG relative residual tolerance ||b - Ax|| / ||b||", (1.0e-14, 0.1)),
+    "cg_max_iter": Param(2000, "", "CG iteration cap", (1, 100000)),
+    "skin": Param(0.3, "l0", "Verlet skin of the neighbour list", (0.0, 2.0)),
+    # -- outputs (simulated-time cadence)
+    "series_every": Param(1.0e-3, "s", "series.csv row interval", (0.0, 1.0e3)),
+    "snapshot_every": Param(0.05, "s", "snapshot interval (0 = only the first and last)", (0.0, 1.0e3)),
+    # -- backend
+    "precision": Param("f64", "", "particle-state precision (the pressure solve is always f64)",
+                       choices=("f64", "f32")),
+    "threads": Param(0, "", "CPU threads (0 = Taichi's default, all cores)", (0, 1024)),
+}
+
+
+def common(**overrides: Any) -> dict[str, Param]:
+    """The common parameters with scene-specific defaults replaced."""
+    out = dict(COMMON)
+    for name, default in overrides.items():
+        if name not in out:
+            raise KeyError(f"{name} is not a common parameter")
+        p = out[name]
+        out[name] = Param(default, p.unit, p.doc, p.bounds, p.choices, p.kind)
+        out[name].coerce(name, default)  # a scene's default must itself be valid
+    return out
+
+
+def resolve(spec: Mapping[str, Param], *layers: Mapping[str, Any]) -> dict[str, Any]:
+    """Defaults overlaid by each mapping in ``layers`` (preset, --set, flags), checked."""
+    values = {name: p.default for name, p in spec.items()}
+    for layer in layers:
+        for name, value in layer.items():
+            if name not in spec:
+                close = [n for n in spec if n.startswith(name[:3])]
+                hint = f" (did you mean {', '.join(close)}?)" if close else ""
+                raise ParameterError(f"unknown parameter {name!r}{hint}; known: {', '.join(sorted(spec))}")
+            values[name] = spec[name].coerce(name, value)
+    return values
+
+
+def parse_assignments(items: list[str]) -> dict[str, str]:
+    """``['a=1', 'b=x']`` -> ``{'a': '1', 'b': 'x'}``; refuses items without '='."""
+    out = {}
+    for item in items:
+        if "=" not in item:
+            raise ParameterError(f"--set {item!r}: expected NAME=VALUE")
+        k, v = item.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out
+
+
+@dataclass(frozen=True)
+class Physics:
+    """Fluid properties and body forces, SI units."""
+
+    rho: float  # kg/m^3
+    nu: float  # m^2/s
+    gravity: tuple[float, float]  # m/s^2
+    sigma: float = 0.0  # N/m; 0 = no surface tension stage at all
+    re_st: float = 0.0  # surface-tension search radius, in l0
+
+
+@dataclass(frozen=True)
+class Numerics:
+    """Discretisation and solver settings (radii in units of l0)."""
+
+    l0: float
+    lattice: str
+    weight: str
+    re_pnd: float
+    re_grad: float
+    re_lap: float
+    re_visc: float
+    surface_rule: str
+    beta: float
+    quad_inner: float
+    quad_outer: float
+    quad_min: int
+    source: str
+    mixed_gamma: float
+    relax: float
+    compressibility: float
+    clamp_negative: bool
+    collision: bool
+    collision_distance: float
+    restitution: float
+    cg_tol: float
+    cg_max_iter: int
+    skin: float
+    dt: float | str
+    courant: float
+    dt_max: float
+
+    @property
+    def re_max(self) -> float:
+        """Largest interaction radius, in l0 (sizes walls and the neighbour list)."""
+        return max(self.re_pnd, self.re_grad, self.re_lap, self.re_visc, self.quad_outer)
+
+
+def physics_from(values: Mapping[str, Any], sigma: float = 0.0, re_st: float = 0.0) -> Physics:
+    return Physics(rho=values["rho"], nu=values["nu"], gravity=(0.0, -values["g"]),
+                   sigma=sigma, re_st=re_st)
+
+
+def numerics_from(values: Mapping[str, Any]) -> Numerics:
+    names = Numerics.__dataclass_fields__.keys()
+    return Numerics(**{k: values[k] for k in names})

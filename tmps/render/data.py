@@ -1,0 +1,208 @@
+"""Reading a run directory: manifest, snapshots, series.csv and experimental csv files.
+
+Everything here is plain numpy / json; nothing renders. Units are SI throughout
+(metres, seconds, pascals) as written by the solver.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+from typing import Dict, List, Mapping, Optional, Sequence, Tuple
+
+import numpy as np
+
+#: Snapshot file name pattern inside ``RUN_DIR/snapshots``.
+SNAPSHOT_GLOB = "snap_*.npz"
+_SNAPSHOT_RE = re.compile(r"snap_(\d+)\.npz$")
+
+#: Particle kinds as stored in the ``kind`` array (3: ghost, a deactivated particle, never drawn).
+FLUID, WALL, DUMMY, GHOST = 0, 1, 2, 3
+
+Domain = Tuple[Tuple[float, float], Tuple[float, float]]
+
+
+def load_manifest(run_dir: Path) -> dict:
+    """Return the parsed ``manifest.json`` of ``run_dir``, or ``{}`` when it is absent."""
+    path = Path(run_dir) / "manifest.json"
+    if not path.is_file():
+        return {}
+    with open(path, encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def list_snapshots(run_dir: Path) -> List[Path]:
+    """Return the snapshot files of ``run_dir`` (``snapshots/snap_NNNNNN.npz``) sorted by index."""
+    files = [p for p in (Path(run_dir) / "snapshots").glob(SNAPSHOT_GLOB) if _SNAPSHOT_RE.search(p.name)]
+    return sorted(files, key=lambda p: int(_SNAPSHOT_RE.search(p.name).group(1)))
+
+
+def snapshot_time(path: Path) -> float:
+    """Return the simulated time ``t`` (s) stored in one snapshot, reading only that array."""
+    with np.load(path) as z:
+        return float(z["t"])
+
+
+def snapshot_times(paths: Sequence[Path]) -> np.ndarray:
+    """Return the simulated times (s) of ``paths`` as a float array, in the given order."""
+    return np.array([snapshot_time(p) for p in paths], dtype=float)
+
+
+def load_snapshot(path: Path) -> Dict[str, np.ndarray]:
+    """Load one snapshot ``.npz`` into a dict of arrays (``t`` and ``l0`` as Python floats).
+
+    Keys as written by the solver: ``t`` (s), ``step``, ``pos`` (N,2) m, ``vel``
+    (N,2) m/s, ``p`` (N,) Pa, ``n`` (N,), ``kind`` (N,) int8, ``surface`` (N,)
+    bool, optionally ``l0`` (m).
+    """
+    with np.load(path) as z:
+        snap = {k: z[k] for k in z.files}
+    if "t" in snap:
+        snap["t"] = float(snap["t"])
+    if "l0" in snap:
+        snap["l0"] = float(snap["l0"])
+    return snap
+
+
+def run_l0(manifest: Mapping, snapshot: Optional[Mapping] = None) -> float:
+    """Return the particle spacing l0 (m): from the snapshot's ``l0`` if present, else ``manifest["params"]["l0"]``.
+
+    Raises ``ValueError`` when neither holds it.
+    """
+    if snapshot is not None and snapshot.get("l0") is not None:
+        return float(snapshot["l0"])
+    try:
+        return float(manifest["params"]["l0"])
+    except (KeyError, TypeError) as exc:
+        raise ValueError("particle spacing l0 not found in the snapshot nor in manifest params") from exc
+
+
+def domain_from_manifest(manifest: Mapping) -> Optional[Domain]:
+    """Return the manifest's ``domain`` ``((xmin, ymin), (xmax, ymax))`` in m, or ``None`` when absent."""
+    dom = manifest.get("domain") if manifest else None
+    if dom is None:
+        return None
+    (x0, y0), (x1, y1) = dom
+    return (float(x0), float(y0)), (float(x1), float(y1))
+
+
+def domain_from_particles(pos: np.ndarray, kind: Optional[np.ndarray], l0: float) -> Domain:
+    """Return the bounding box (m) of the fluid, wall and dummy particles, padded by one l0 on every side.
+
+    Ghost particles (kind 3) and non-finite positions are ignored. In a closed
+    tank the walls bound the fluid, so the box is the same for every frame;
+    where fluid can leave the walls' box, pass a fixed domain (the manifest's) instead.
+    """
+    pos = np.asarray(pos, dtype=float)
+    keep = np.isfinite(pos).all(axis=1)
+    if kind is not None:
+        keep &= np.isin(np.asarray(kind), (FLUID, WALL, DUMMY))
+    pts = pos[keep]
+    if len(pts) == 0:
+        return (0.0, 0.0), (l0, l0)
+    lo = pts.min(axis=0) - l0
+    hi = pts.max(axis=0) + l0
+    return (float(lo[0]), float(lo[1])), (float(hi[0]), float(hi[1]))
+
+
+def union_domain(a: Optional[Domain], b: Optional[Domain]) -> Optional[Domain]:
+    """Return the smallest box (m) holding both boxes ``a`` and ``b`` (either may be None)."""
+    if a is None or b is None:
+        return a or b
+    return ((min(a[0][0], b[0][0]), min(a[0][1], b[0][1])), (max(a[1][0], b[1][0]), max(a[1][1], b[1][1])))
+
+
+def view_domain(manifest: Mapping, snapshot: Mapping, l0: float) -> Domain:
+    """Return the field of view (m) for a run: the manifest's domain grown to hold the snapshot's particles.
+
+    The solver's ``domain`` may bound the fluid only; the walls and dummies
+    around it are part of the picture, so the particles' box (padded by l0) is added.
+    """
+    return union_domain(domain_from_manifest(manifest),
+                        domain_from_particles(snapshot["pos"], snapshot.get("kind"), l0))
+
+
+def nearest_indices(times: np.ndarray, targets: Sequence[float]) -> List[int]:
+    """Return, for each target time (s), the index of the nearest entry of ``times`` (s)."""
+    times = np.asarray(times, dtype=float)
+    if len(times) == 0:
+        raise ValueError("no snapshots to choose from")
+    return [int(np.argmin(np.abs(times - float(t)))) for t in targets]
+
+
+def every_indices(times: np.ndarray, every: float) -> List[int]:
+    """Return indices of snapshots spaced about ``every`` seconds apart (nearest to t0 + k*every), without repeats."""
+    times = np.asarray(times, dtype=float)
+    if len(times) == 0:
+        return []
+    if every <= 0:
+        raise ValueError("--every must be positive")
+    t0, t1 = times.min(), times.max()
+    targets = t0 + every * np.arange(int(np.floor((t1 - t0) / every + 1e-9)) + 1)
+    out: List[int] = []
+    for i in nearest_indices(times, targets):
+        if not out or out[-1] != i:
+            out.append(i)
+    return out
+
+
+def read_series(path: Path) -> Dict[str, np.ndarray]:
+    """Read a solver ``series.csv`` into ``{column name: float array}`` using the header row for names.
+
+    Non-numeric cells become NaN; a header-only file gives empty arrays.
+    """
+    path = Path(path)
+    with open(path, encoding="utf-8") as fh:
+        lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
+    if not lines:
+        raise ValueError(f"{path}: empty csv")
+    names = [c.strip() for c in lines[0].strip().split(",")]
+    rows = [_parse_floats(ln.strip().split(","), len(names)) for ln in lines[1:]]
+    data = np.array(rows, dtype=float).reshape(len(rows), len(names))
+    return {name: data[:, j] for j, name in enumerate(names)}
+
+
+def _parse_floats(cells: Sequence[str], width: int) -> List[float]:
+    """Convert csv cells to floats (NaN where a cell is not a number), padded or cut to ``width``."""
+    out = []
+    for c in list(cells)[:width]:
+        try:
+            out.append(float(c))
+        except ValueError:
+            out.append(float("nan"))
+    return out + [float("nan")] * (width - len(out))
+
+
+def is_series_csv(path: Path) -> bool:
+    """Tell whether ``path`` looks like a solver ``series.csv`` (first non-comment line is a header with a ``t`` column)."""
+    with open(path, encoding="utf-8") as fh:
+        for ln in fh:
+            if ln.strip() and not ln.lstrip().startswith("#"):
+                cells = [c.strip() for c in re.split(r"[,\s]+", ln.strip()) if c.strip()]
+                return "t" in cells and len(cells) > 2
+    return False
+
+
+def read_xy_csv(path: Path) -> Tuple[np.ndarray, np.ndarray]:
+    """Read a two-column csv (t in s, value in SI units) as ``(t, value)`` arrays.
+
+    ``#`` comment lines and blank lines are skipped, as is a non-numeric header
+    line; cells may be separated by commas or white space. Extra columns are ignored.
+    """
+    ts, vs = [], []
+    with open(path, encoding="utf-8") as fh:
+        for ln in fh:
+            s = ln.split("#", 1)[0].strip()
+            if not s:
+                continue
+            cells = [c for c in re.split(r"[,\s]+", s) if c]
+            try:
+                t, v = float(cells[0]), float(cells[1])
+            except (ValueError, IndexError):
+                continue  # header or malformed line
+            ts.append(t)
+            vs.append(v)
+    if not ts:
+        raise ValueError(f"{path}: no numeric (t, value) rows")
+    return np.array(ts), np.array(vs)

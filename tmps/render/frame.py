@@ -1,0 +1,375 @@
+"""Rendering one pressure or velocity frame from particle arrays to an RGB image or PNG.
+
+The expensive, unchanging parts of a frame (background, colour bar with its
+labels, scale bar, reference arrow) are drawn once per renderer and cached;
+per frame only the particle discs (numpy splat), the arrows and the time label
+are drawn. ``render_frame`` keeps a small cache of renderers so a solver can
+call it every few simulated seconds at little cost.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Dict, Mapping, Optional, Tuple
+
+import numpy as np
+from PIL import Image, ImageDraw
+
+from ._atomic import atomic_path
+from .data import DUMMY, FLUID, WALL, Domain, domain_from_particles
+from .decor import draw_arrows, draw_colorbar, draw_scalebar, get_font
+from .piv import default_window, grid_for_domain, piv_from_snapshot
+from .raster import RGB, Rect, View, colormap_lut, fit_view, map_colors, nice_number, splat_discs
+
+#: Layers a frame may draw; all are drawn by default.
+LAYERS = ("fluid", "walls", "dummies", "arrows", "colorbar", "labels", "scalebar")
+#: What a frame shows.
+KINDS = ("pressure", "velocity")
+#: Default image height (px) when no size is given; the width follows the domain's aspect.
+DEFAULT_HEIGHT = 600
+
+
+@dataclass(frozen=True)
+class FrameOptions:
+    """Look of a frame. Hashable, so renderers can be cached by it.
+
+    size: (width, height) px, or None for DEFAULT_HEIGHT tall and as wide as the domain needs.
+    p_range: pressure (Pa) mapped to the colour map's ends; values outside clamp.
+    speed_range: speed (m/s) for the colour map's ends; None: 0 to a round number above the frame's top speed.
+    arrows: 'piv' (one mean vector per window) or 'particles' (one particle per window).
+    window: PIV window side (m); None: 15/512 of the domain's longer side, as in the paper's PIV.
+    ref_speed: speed (m/s) whose arrow is one window long (the reference arrow); None: the top of the speed range.
+    font_px: text size (px); None: height/40.
+    disc_scale: drawn disc diameter in units of l0 (1 = true size; a little more closes sampling gaps
+        when discs are only 1-2 px across).
+    """
+
+    size: Optional[Tuple[int, int]] = None
+    p_range: Tuple[float, float] = (0.0, 100.0)
+    pressure_cmap: str = "jet"
+    speed_range: Optional[Tuple[float, float]] = None
+    speed_cmap: str = "YlOrRd"
+    layers: frozenset = field(default_factory=lambda: frozenset(LAYERS))
+    arrows: str = "piv"
+    window: Optional[float] = None
+    ref_speed: Optional[float] = None
+    background: RGB = (255, 255, 255)
+    foreground: RGB = (0, 0, 0)
+    wall_color: RGB = (128, 128, 128)
+    dummy_color: RGB = (205, 205, 205)
+    arrow_color: RGB = (0, 0, 0)
+    font_px: Optional[int] = None
+    time_format: str = "t = {t:.3f} s"
+    disc_scale: float = 1.0
+
+    def __post_init__(self):
+        """Normalise list arguments to tuples / frozensets so options stay hashable."""
+        for name in ("size", "p_range", "speed_range", "background", "foreground", "wall_color",
+                     "dummy_color", "arrow_color"):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, tuple(value))
+        object.__setattr__(self, "layers", frozenset(self.layers))
+
+    def without(self, *layers: str) -> "FrameOptions":
+        """Return a copy with ``layers`` switched off."""
+        return replace(self, layers=frozenset(self.layers) - set(layers))
+
+
+@dataclass(frozen=True)
+class FrameLayout:
+    """Where things go in a frame (pixel coordinates; rectangles (c0, r0, c1, r1) half-open)."""
+
+    size: Tuple[int, int]
+    view: View
+    font_px: int
+    colorbar: Optional[Rect]
+    label_xy: Optional[Tuple[int, int]]
+    bottom_y: Optional[int]
+
+
+def default_font_px(height: int) -> int:
+    """Return the default text size (px) for an image ``height`` px tall."""
+    return max(9, round(height / 40))
+
+
+def _margins(layers: frozenset, font_px: int, bottom_row: bool) -> Tuple[int, int, int, int]:
+    """Return (left, top, right, bottom) margins (px) around the particle area for the layers drawn."""
+    pad = max(4, font_px // 2)
+    top = round(2.0 * font_px) if "labels" in layers else pad
+    bottom = round(2.2 * font_px) if bottom_row else pad
+    right = round(6.0 * font_px) if "colorbar" in layers else pad
+    return pad, top, right, bottom
+
+
+def _has_bottom_row(what: str, options: FrameOptions) -> bool:
+    """Tell whether a frame has a row under the particles (scale bar and/or reference arrow)."""
+    return "scalebar" in options.layers or (what == "velocity" and "arrows" in options.layers)
+
+
+def auto_size(domain: Domain, height: int, what: str, options: FrameOptions) -> Tuple[int, int]:
+    """Return (width, height) px for an image ``height`` px tall whose particle area fits the domain's aspect.
+
+    The width is even (video encoders need that) and between 240 and 2400 px.
+    """
+    font_px = options.font_px or default_font_px(height)
+    left, top, right, bottom = _margins(options.layers, font_px, _has_bottom_row(what, options))
+    (x0, y0), (x1, y1) = domain
+    plot_h = max(height - top - bottom, 1)
+    width = left + right + plot_h * (x1 - x0) / max(y1 - y0, 1e-12)
+    width = int(min(max(width, 240), 2400))
+    return width + (width % 2), int(height)
+
+
+def compute_layout(size: Tuple[int, int], domain: Domain, what: str, options: FrameOptions) -> FrameLayout:
+    """Place the particle area, colour bar, time label and bottom row in an image of ``size`` (width, height) px.
+
+    The domain is scaled to fit (equal aspect); the domain and its colour bar
+    are centred together horizontally, the domain vertically.
+    """
+    width, height = size
+    font_px = options.font_px or default_font_px(height)
+    bottom_row = _has_bottom_row(what, options)
+    left, top, right, bottom = _margins(options.layers, font_px, bottom_row)
+    area = (left, top, max(width - right, left + 1), max(height - bottom, top + 1))
+    fitted = fit_view(domain, area)
+    (x0, _), (x1, _) = domain
+    data_w = (x1 - x0) * fitted.scale
+    ox = max(float(left), 0.5 * (width - data_w - right + left))
+    has_bar = "colorbar" in options.layers
+    bar_c0 = int(round(ox + data_w)) + round(0.8 * font_px)
+    clip = (left, top, min(bar_c0 - 2, width - left) if has_bar else width - left, height - bottom)
+    view = replace(fitted, ox=ox, clip=clip)
+    colorbar = None
+    if has_bar:
+        r0 = max(top, round(1.8 * font_px)) + round(0.3 * font_px)
+        r1 = max(height - bottom - round(0.5 * font_px), r0 + 2)
+        colorbar = (bar_c0, r0, bar_c0 + max(8, font_px), r1)
+    label_xy = (int(round(ox)) + 2, top // 2) if "labels" in options.layers else None
+    bottom_y = height - bottom // 2 if bottom_row else None
+    return FrameLayout(size=(int(width), int(height)), view=view, font_px=font_px,
+                       colorbar=colorbar, label_xy=label_xy, bottom_y=bottom_y)
+
+
+def colorbar_title(what: str) -> str:
+    """Return the colour bar title, with units, for frames of kind ``what``."""
+    return "p [Pa]" if what == "pressure" else "|u| [m/s]"
+
+
+def speed_of(snapshot: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Return particle speeds |vel| (m/s)."""
+    vel = np.asarray(snapshot["vel"], dtype=np.float64)
+    return np.hypot(vel[:, 0], vel[:, 1])
+
+
+def auto_speed_max(speeds: np.ndarray) -> float:
+    """Return a round speed (m/s) at or above the largest finite one of ``speeds`` (at least 1 mm/s)."""
+    speeds = np.asarray(speeds, dtype=np.float64)
+    speeds = speeds[np.isfinite(speeds)]
+    top = float(speeds.max()) if speeds.size else 0.0
+    return nice_number(max(top, 1e-3), up=True)
+
+
+class FrameRenderer:
+    """Renders frames of one kind ('pressure' or 'velocity') for one domain (m) and particle spacing l0 (m)."""
+
+    def __init__(self, domain: Domain, l0: float, what: str = "pressure",
+                 options: Optional[FrameOptions] = None):
+        """Fix the layout and colour map; ``domain`` = ((xmin, ymin), (xmax, ymax)) m is the field of view."""
+        if what not in KINDS:
+            raise ValueError(f"what must be one of {KINDS}, got {what!r}")
+        self.options = options or FrameOptions()
+        unknown = set(self.options.layers) - set(LAYERS)
+        if unknown:
+            raise ValueError(f"unknown layers {sorted(unknown)}; known: {LAYERS}")
+        if self.options.arrows not in ("piv", "particles"):
+            raise ValueError("arrows must be 'piv' or 'particles'")
+        self.what = what
+        self.domain = ((float(domain[0][0]), float(domain[0][1])), (float(domain[1][0]), float(domain[1][1])))
+        self.l0 = float(l0)
+        size = self.options.size or auto_size(self.domain, DEFAULT_HEIGHT, what, self.options)
+        self.layout = compute_layout(size, self.domain, what, self.options)
+        cmap = self.options.pressure_cmap if what == "pressure" else self.options.speed_cmap
+        self.lut = colormap_lut(cmap)
+        self.window = float(self.options.window or default_window(self.domain))
+        self._static: Dict[Tuple[float, float, float], np.ndarray] = {}
+
+    @property
+    def view(self) -> View:
+        """The data-to-pixel map of this renderer's frames."""
+        return self.layout.view
+
+    def value_range(self, snapshot: Mapping[str, np.ndarray]) -> Tuple[float, float]:
+        """Return the (vmin, vmax) mapped to the colour map's ends for ``snapshot`` (Pa or m/s)."""
+        if self.what == "pressure":
+            return tuple(map(float, self.options.p_range))
+        if self.options.speed_range is not None:
+            return tuple(map(float, self.options.speed_range))
+        fluid = np.asarray(snapshot["kind"]) == FLUID
+        return 0.0, auto_speed_max(speed_of(snapshot)[fluid])
+
+    def ref_speed(self, vrange: Tuple[float, float]) -> float:
+        """Return the speed (m/s) drawn as an arrow one window long."""
+        if self.options.ref_speed:
+            return float(self.options.ref_speed)
+        return nice_number(max(abs(vrange[1]), 1e-9), up=True)
+
+    def static_layer(self, vrange: Tuple[float, float], ref_speed: float) -> np.ndarray:
+        """Return the cached (H, W, 3) uint8 image of the decorations that do not change between frames."""
+        key = (vrange[0], vrange[1], ref_speed)
+        if key not in self._static:
+            if len(self._static) > 16:
+                self._static.clear()
+            self._static[key] = self._draw_static(vrange, ref_speed)
+        return self._static[key]
+
+    def _draw_static(self, vrange: Tuple[float, float], ref_speed: float) -> np.ndarray:
+        """Draw background, colour bar, scale bar and reference arrow into a new image."""
+        opt, lay = self.options, self.layout
+        im = Image.new("RGB", lay.size, opt.background)
+        font = get_font(lay.font_px)
+        if lay.colorbar is not None:
+            draw_colorbar(im, lay.colorbar, self.lut, vrange[0], vrange[1], colorbar_title(self.what), font,
+                          opt.foreground)
+        if lay.bottom_y is not None:
+            draw = ImageDraw.Draw(im)
+            x = int(round(max(lay.view.ox, lay.view.clip[0])))
+            if "scalebar" in opt.layers:
+                x = self._draw_scalebar(draw, x, font) + 2 * lay.font_px
+            if self.what == "velocity" and "arrows" in opt.layers:
+                length = self.window * lay.view.scale
+                y = lay.bottom_y
+                draw_arrows(draw, [x], [y], [x + length], [y], opt.foreground, width=1,
+                            head_max=0.5 * lay.font_px)
+                draw.text((x + length + 6, y), f"{ref_speed:g} m/s", font=font, fill=opt.foreground,
+                          anchor="lm")
+        arr = np.array(im)
+        arr.setflags(write=False)
+        return arr
+
+    def _draw_scalebar(self, draw: ImageDraw.ImageDraw, x: int, font) -> int:
+        """Draw a round-length scale bar (mm) about a fifth of the domain wide; return the column after it."""
+        (x0, _), (x1, _) = self.domain
+        length_mm = nice_number(max(0.2 * (x1 - x0) * 1e3, 1e-6), up=False)
+        length_px = max(1, int(round(length_mm * 1e-3 * self.layout.view.scale)))
+        thick = max(2, self.layout.font_px // 5)
+        return draw_scalebar(draw, x, self.layout.bottom_y, length_px, f"{length_mm:g} mm", font,
+                             self.options.foreground, thickness=thick)
+
+    def _splat_particles(self, canvas: np.ndarray, snapshot: Mapping[str, np.ndarray],
+                         vrange: Tuple[float, float]) -> None:
+        """Draw dummies, walls, then fluid (coloured by pressure or speed) as discs of diameter l0 (times disc_scale)."""
+        opt, view = self.options, self.layout.view
+        kind = np.asarray(snapshot["kind"])
+        cols, rows = view.to_pixel(snapshot["pos"])
+        radius = 0.5 * self.options.disc_scale * self.l0 * view.scale
+        for layer, k, color in (("dummies", DUMMY, opt.dummy_color), ("walls", WALL, opt.wall_color)):
+            if layer in opt.layers:
+                sel = kind == k
+                splat_discs(canvas, cols[sel], rows[sel], radius, np.array(color, np.uint8), view.clip)
+        if "fluid" in opt.layers:
+            sel = kind == FLUID
+            if self.what == "pressure":
+                values = np.asarray(snapshot["p"])[sel]
+            else:
+                values = speed_of(snapshot)[sel]
+            colors = map_colors(values, vrange[0], vrange[1], self.lut)
+            splat_discs(canvas, cols[sel], rows[sel], radius, colors, view.clip)
+
+    def arrow_vectors(self, snapshot: Mapping[str, np.ndarray]) -> Tuple[np.ndarray, np.ndarray]:
+        """Return arrow anchor points (M,2) m and velocities (M,2) m/s: window means ('piv') or one particle per window."""
+        if self.options.arrows == "piv":
+            f = piv_from_snapshot(snapshot, self.domain, self.window)
+            ok = f.valid
+            return np.stack([f.x[ok], f.y[ok]], axis=1), np.stack([f.u[ok], f.v[ok]], axis=1)
+        pos = np.asarray(snapshot["pos"], dtype=np.float64)
+        vel = np.asarray(snapshot["vel"], dtype=np.float64)
+        keep = (np.asarray(snapshot["kind"]) == FLUID) & np.isfinite(pos).all(axis=1) & np.isfinite(vel).all(axis=1)
+        pos, vel = pos[keep], vel[keep]
+        origin, (ny, nx) = grid_for_domain(self.domain, self.window)
+        ix = np.floor((pos[:, 0] - origin[0]) / self.window).astype(np.int64)
+        iy = np.floor((pos[:, 1] - origin[1]) / self.window).astype(np.int64)
+        _, first = np.unique(iy * (nx + 2) + ix, return_index=True)
+        return pos[first], vel[first]
+
+    def _draw_arrows(self, im: Image.Image, snapshot: Mapping[str, np.ndarray], ref_speed: float) -> None:
+        """Draw velocity arrows, centred on their anchors, clipped to the particle area; ref_speed is one window long."""
+        anchors, vel = self.arrow_vectors(snapshot)
+        if len(anchors) == 0:
+            return
+        view = self.layout.view
+        c0, r0, c1, r1 = view.clip
+        cols, rows = view.to_pixel(anchors)
+        k = self.window * view.scale / ref_speed  # px per (m/s)
+        hx, hy = 0.5 * k * vel[:, 0], -0.5 * k * vel[:, 1]
+        sub = im.crop((c0, r0, c1, r1))
+        draw_arrows(ImageDraw.Draw(sub), cols - hx - c0, rows - hy - r0, cols + hx - c0, rows + hy - r0,
+                    self.options.arrow_color, width=1, head_max=0.35 * self.window * view.scale + 2)
+        im.paste(sub, (c0, r0))
+
+    def render_image(self, snapshot: Mapping[str, np.ndarray]) -> Image.Image:
+        """Render ``snapshot`` (arrays as in a snap_*.npz) to a Pillow RGB image."""
+        vrange = self.value_range(snapshot)
+        ref = self.ref_speed(vrange)
+        canvas = self.static_layer(vrange, ref).copy()
+        self._splat_particles(canvas, snapshot, vrange)
+        im = Image.fromarray(canvas)
+        if self.what == "velocity" and "arrows" in self.options.layers:
+            self._draw_arrows(im, snapshot, ref)
+        if self.layout.label_xy is not None and snapshot.get("t") is not None:
+            ImageDraw.Draw(im).text(self.layout.label_xy, self.options.time_format.format(t=float(snapshot["t"])),
+                                    font=get_font(self.layout.font_px), fill=self.options.foreground,
+                                    anchor="lm")
+        return im
+
+    def render(self, snapshot: Mapping[str, np.ndarray]) -> np.ndarray:
+        """Render ``snapshot`` to an (H, W, 3) uint8 RGB array."""
+        return np.asarray(self.render_image(snapshot))
+
+    def save(self, snapshot: Mapping[str, np.ndarray], path: Path) -> Path:
+        """Render ``snapshot`` and write it atomically as a PNG at ``path``; return the path."""
+        path = Path(path)
+        im = self.render_image(snapshot)
+        with atomic_path(path) as tmp:
+            im.save(tmp, format="PNG", compress_level=1)
+        return path
+
+
+_RENDERERS: Dict[tuple, FrameRenderer] = {}
+
+
+def get_renderer(domain: Domain, l0: float, what: str = "pressure",
+                 options: Optional[FrameOptions] = None) -> FrameRenderer:
+    """Return a cached FrameRenderer for these arguments (at most 8 are kept)."""
+    options = options or FrameOptions()
+    key = (tuple(map(tuple, domain)), float(l0), what, options)
+    if key not in _RENDERERS:
+        if len(_RENDERERS) >= 8:
+            _RENDERERS.pop(next(iter(_RENDERERS)))
+        _RENDERERS[key] = FrameRenderer(domain, l0, what, options)
+    return _RENDERERS[key]
+
+
+def frame_path(directory: Path, index: int, prefix: str = "frame") -> Path:
+    """Return ``directory/{prefix}_{index:06d}.png``, the frame naming video tools read in order."""
+    return Path(directory) / f"{prefix}_{int(index):06d}.png"
+
+
+def render_frame(snapshot: Mapping[str, np.ndarray], path: Path, *, what: str = "pressure",
+                 l0: Optional[float] = None, domain: Optional[Domain] = None,
+                 options: Optional[FrameOptions] = None) -> Path:
+    """Render one frame from in-memory arrays (names as in snap_*.npz) to a PNG at ``path``; meant for calls during a run.
+
+    ``l0`` (m) defaults to ``snapshot["l0"]``. ``domain`` ((xmin, ymin), (xmax,
+    ymax)) m is the field of view: pass the manifest's domain so every frame of
+    a run has the same view; without it, the particles' bounding box padded by
+    l0 is used. Renderers are cached, so repeated calls only pay for the particles.
+    """
+    if l0 is None:
+        if snapshot.get("l0") is None:
+            raise ValueError("render_frame needs l0 (m): pass l0= or include 'l0' in the arrays")
+        l0 = float(snapshot["l0"])
+    if domain is None:
+        domain = domain_from_particles(snapshot["pos"], snapshot.get("kind"), l0)
+    return get_renderer(domain, l0, what, options).save(snapshot, path)

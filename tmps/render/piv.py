@@ -1,0 +1,133 @@
+"""PIV-style gridding of particle velocities: averages over a regular grid of square windows.
+
+This mimics what a PIV system reports (one vector per interrogation window) so
+that simulated and measured velocity fields can be compared window by window.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping, Tuple
+
+import numpy as np
+
+from ._atomic import atomic_path
+from .data import FLUID
+
+#: The paper's experiment: 15 px interrogation windows on a 512 px camera image.
+PIV_WINDOW_PX = 15
+PIV_IMAGE_PX = 512
+
+
+@dataclass(frozen=True)
+class PivField:
+    """A gridded velocity field; all arrays have shape (ny, nx), row 0 at the lowest y.
+
+    ``x``, ``y``: window centres (m); ``u``, ``v``: mean velocity (m/s), NaN where
+    a window holds no particle; ``count``: particles per window.
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    count: np.ndarray
+    window: float
+
+    @property
+    def valid(self) -> np.ndarray:
+        """Boolean (ny, nx) mask of windows that hold at least one particle."""
+        return self.count > 0
+
+
+def piv_grid(pos: np.ndarray, vel: np.ndarray, window: float, origin: Tuple[float, float],
+             shape: Tuple[int, int]) -> PivField:
+    """Average velocities over square windows; a pure function of its arguments.
+
+    ``pos`` (N,2) m and ``vel`` (N,2) m/s are the particles to average (pass
+    fluid particles only). Window (j, i) covers x in [ox + i*window, ox + (i+1)*window)
+    and y in [oy + j*window, oy + (j+1)*window), for ``shape`` = (ny, nx) windows
+    from ``origin`` = (ox, oy) m. Particles outside the grid, or with a
+    non-finite position or velocity, are ignored.
+    """
+    if window <= 0:
+        raise ValueError("window must be positive (m)")
+    ny, nx = int(shape[0]), int(shape[1])
+    pos = np.asarray(pos, dtype=np.float64).reshape(-1, 2)
+    vel = np.asarray(vel, dtype=np.float64).reshape(-1, 2)
+    finite = np.isfinite(pos).all(axis=1) & np.isfinite(vel).all(axis=1)
+    pos, vel = pos[finite], vel[finite]
+    ix = np.floor((pos[:, 0] - origin[0]) / window).astype(np.int64)
+    iy = np.floor((pos[:, 1] - origin[1]) / window).astype(np.int64)
+    inside = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+    cell = iy[inside] * nx + ix[inside]
+    count = np.bincount(cell, minlength=nx * ny)
+    su = np.bincount(cell, weights=vel[inside, 0], minlength=nx * ny)
+    sv = np.bincount(cell, weights=vel[inside, 1], minlength=nx * ny)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u = np.where(count > 0, su / np.maximum(count, 1), np.nan)
+        v = np.where(count > 0, sv / np.maximum(count, 1), np.nan)
+    xc = origin[0] + (np.arange(nx) + 0.5) * window
+    yc = origin[1] + (np.arange(ny) + 0.5) * window
+    x, y = np.meshgrid(xc, yc)
+    return PivField(x=x, y=y, u=u.reshape(ny, nx), v=v.reshape(ny, nx),
+                    count=count.reshape(ny, nx), window=float(window))
+
+
+def default_window(domain) -> float:
+    """Return the default window size (m): 15/512 of the field of view's longer side, as in the paper's PIV."""
+    (x0, y0), (x1, y1) = domain
+    return PIV_WINDOW_PX / PIV_IMAGE_PX * max(x1 - x0, y1 - y0)
+
+
+def grid_for_domain(domain, window: float) -> Tuple[Tuple[float, float], Tuple[int, int]]:
+    """Return ``(origin, shape)`` of a window grid starting at the domain's lower-left corner and covering it."""
+    (x0, y0), (x1, y1) = domain
+    nx = max(1, int(np.ceil((x1 - x0) / window - 1e-9)))
+    ny = max(1, int(np.ceil((y1 - y0) / window - 1e-9)))
+    return (float(x0), float(y0)), (ny, nx)
+
+
+def piv_from_snapshot(snapshot: Mapping[str, np.ndarray], domain, window: float) -> PivField:
+    """Grid the fluid particles (kind 0) of a snapshot over ``domain`` with square windows of ``window`` m."""
+    kind = np.asarray(snapshot["kind"])
+    fluid = kind == FLUID
+    origin, shape = grid_for_domain(domain, window)
+    return piv_grid(np.asarray(snapshot["pos"])[fluid], np.asarray(snapshot["vel"])[fluid],
+                    window, origin, shape)
+
+
+def write_piv_field(field: PivField, path: Path, t: float | None = None) -> Path:
+    """Write ``field`` atomically to ``path``: ``.npz`` (arrays x, y, u, v, count, window, t) or else csv.
+
+    The csv is plain (readable by numpy.genfromtxt(names=True) or any
+    spreadsheet): a header ``x,y,u,v,count`` then one row per window, rows of
+    constant y from the bottom; empty windows have u, v = nan and count 0. The
+    time ``t`` (s) is stored only in the npz form.
+    """
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        if path.suffix == ".npz":
+            _write_piv_npz(field, tmp, t)
+        else:
+            _write_piv_csv(field, tmp)
+    return path
+
+
+def _write_piv_npz(field: PivField, path: Path, t: float | None) -> None:
+    """Write ``field`` as an uncompressed npz at ``path``."""
+    with open(path, "wb") as fh:
+        np.savez(fh, x=field.x, y=field.y, u=field.u, v=field.v, count=field.count,
+                 window=field.window, t=np.nan if t is None else float(t))
+
+
+def _write_piv_csv(field: PivField, path: Path) -> None:
+    """Write ``field`` as csv at ``path`` (see ``write_piv_field``)."""
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(["x", "y", "u", "v", "count"])
+        for x, y, u, v, c in zip(field.x.ravel(), field.y.ravel(), field.u.ravel(),
+                                 field.v.ravel(), field.count.ravel()):
+            w.writerow([repr(float(x)), repr(float(y)), repr(float(u)), repr(float(v)), int(c)])

@@ -1,0 +1,123 @@
+"""Scenes: parameters + particles + physics + numerics + outputs, built on the host.
+
+A scene script (``scenes/*.py``) is a short document exposing
+    NAME        the scene's name (default output folder renders/NAME/)
+    PARAMETERS  dict of ``Param`` (``params.common(...)`` plus its own)
+    PRESETS     optional dict of named parameter sets
+    build(p)    -> Scene, where ``p`` has every resolved parameter as an attribute
+``load_scene`` resolves defaults < preset < overrides, checks every value, and
+builds the Scene, all before any Taichi kernel compiles.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import ModuleType, SimpleNamespace
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from . import geometry
+from .geometry import Box, Layout, ParticleSet
+from .params import Numerics, ParameterError, Physics, numerics_from, physics_from, resolve
+
+
+class GeometryError(ValueError):
+    """The scene's geometry is inconsistent (overlaps, too thin walls, ...)."""
+
+
+@dataclass
+class Scene:
+    """Everything a run needs, on the host (numpy)."""
+
+    name: str
+    values: dict[str, Any]  # every resolved parameter, for the manifest
+    particles: ParticleSet
+    physics: Physics
+    numerics: Numerics
+    domain: Box  # particles leaving it are deactivated
+    t_end: float  # s
+    series_every: float  # s
+    snapshot_every: float  # s
+    u_ref: float = 0.0  # m/s, velocity scale of the flow: floor of u_max in the Courant limit
+    observables: Callable[[dict], dict] | None = None  # host state -> {column: value}
+    exact_pressure: Callable[[np.ndarray], np.ndarray] | None = None  # pos (N,2) -> Pa
+    info: dict[str, Any] = field(default_factory=dict)  # derived geometry etc. for the manifest
+
+
+def layout_for(p: SimpleNamespace) -> Layout:
+    """A Layout whose wall layers support every interaction radius of ``p``.
+
+    Pressure-wall particles reach the largest pressure radius; dummies add the
+    number-density radius (so wall particles have full density) and cover any
+    larger radius (viscosity, quadrant annulus) of the fluid next to the wall.
+    """
+    wall_depth = max(p.re_grad, p.re_lap)
+    re_max = max(p.re_pnd, p.re_grad, p.re_lap, p.re_visc, p.quad_outer)
+    dummy_depth = max(p.re_pnd, re_max - wall_depth)
+    return Layout(l0=p.l0, lattice=p.lattice, wall_depth=wall_depth, dummy_depth=dummy_depth)
+
+
+def make_scene(name: str, values: Mapping[str, Any], particles: ParticleSet, domain: Box, *,
+               sigma: float = 0.0, re_st: float = 0.0, **kwargs) -> Scene:
+    """Assemble a Scene from resolved values (the common part of every ``build``)."""
+    return Scene(
+        name=name, values=dict(values), particles=particles,
+        physics=physics_from(values, sigma=sigma, re_st=re_st), numerics=numerics_from(values),
+        domain=domain, t_end=values["t_end"], series_every=values["series_every"],
+        snapshot_every=values["snapshot_every"], **kwargs)
+
+
+def load_module(path: str | Path) -> ModuleType:
+    """Import a scene script by file path."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"scene script {str(path)!r} does not exist")
+    mod_name = f"tmps_scene_{path.stem}"
+    spec = importlib.util.spec_from_file_location(mod_name, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[mod_name] = mod
+    spec.loader.exec_module(mod)
+    for attr in ("PARAMETERS", "build"):
+        if not hasattr(mod, attr):
+            raise AttributeError(f"scene script {path} defines no {attr}")
+    return mod
+
+
+def resolve_values(mod: ModuleType, preset: str | None = None,
+                   overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    presets = getattr(mod, "PRESETS", {})
+    layers = []
+    if preset is not None:
+        if preset not in presets:
+            known = ", ".join(presets) or "none"
+            raise ParameterError(f"preset {preset!r} is not defined by this scene (presets: {known})")
+        layers.append(presets[preset])
+    layers.append(overrides or {})
+    return resolve(mod.PARAMETERS, *layers)
+
+
+def load_scene(path_or_module, preset: str | None = None,
+               overrides: Mapping[str, Any] | None = None) -> Scene:
+    """Resolve, check and build a scene (no Taichi involved)."""
+    mod = path_or_module if isinstance(path_or_module, ModuleType) else load_module(path_or_module)
+    values = resolve_values(mod, preset, overrides)
+    scene = mod.build(SimpleNamespace(**values))
+    check_scene(scene)
+    return scene
+
+
+def check_scene(scene: Scene) -> None:
+    """Geometry checks that hold for every scene."""
+    counts = scene.particles.counts()
+    if counts["fluid"] == 0:
+        raise GeometryError("the scene has no fluid particles (check the fluid region and l0)")
+    pos = scene.particles.pos
+    fluid = pos[scene.particles.kind == geometry.FLUID]
+    d = scene.domain
+    if np.any(fluid[:, 0] < d.x0) or np.any(fluid[:, 0] > d.x1) or np.any(fluid[:, 1] < d.y0) \
+            or np.any(fluid[:, 1] > d.y1):
+        raise GeometryError("fluid particles start outside the scene's domain")
