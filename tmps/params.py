@@ -148,6 +148,25 @@ COMMON: dict[str, Param] = {
 }
 
 
+# Parameters of scenes that model surface tension (paper III.2).
+SURFACE_TENSION: dict[str, Param] = {
+    "surface_tension": Param(True, "", "surface tension on (paper III.2) or off (no kernels, no fields)"),
+    "sigma": Param(72.75e-3, "N/m", "surface tension coefficient (water: 72.75e-3)", (0.0, 100.0)),
+    "re_st": Param(1.0, "l0", "surface-tension partner search radius (paper: one diameter)", (0.5, 4.0)),
+}
+
+
+def with_surface_tension(spec: dict[str, Param], **overrides: Any) -> dict[str, Param]:
+    """``spec`` plus the surface-tension parameters (defaults replaced by ``overrides``)."""
+    out = dict(spec)
+    for name, p in SURFACE_TENSION.items():
+        if name in overrides:
+            p = Param(overrides[name], p.unit, p.doc, p.bounds, p.choices, p.kind)
+            p.coerce(name, p.default)
+        out[name] = p
+    return out
+
+
 def common(**overrides: Any) -> dict[str, Param]:
     """The common parameters with scene-specific defaults replaced."""
     out = dict(COMMON)

@@ -61,9 +61,14 @@ def layout_for(p: SimpleNamespace) -> Layout:
     return Layout(l0=p.l0, lattice=p.lattice, wall_depth=wall_depth, dummy_depth=dummy_depth)
 
 
-def make_scene(name: str, values: Mapping[str, Any], particles: ParticleSet, domain: Box, *,
-               sigma: float = 0.0, re_st: float = 0.0, **kwargs) -> Scene:
-    """Assemble a Scene from resolved values (the common part of every ``build``)."""
+def make_scene(name: str, values: Mapping[str, Any], particles: ParticleSet, domain: Box, **kwargs) -> Scene:
+    """Assemble a Scene from resolved values (the common part of every ``build``).
+
+    Surface tension is on when the values have ``surface_tension`` true and
+    ``sigma`` > 0 (``params.with_surface_tension``); otherwise sigma = 0 and the
+    stage does not exist."""
+    st = bool(values.get("surface_tension", False)) and values.get("sigma", 0.0) > 0
+    sigma, re_st = (values["sigma"], values["re_st"]) if st else (0.0, 0.0)
     return Scene(
         name=name, values=dict(values), particles=particles,
         physics=physics_from(values, sigma=sigma, re_st=re_st), numerics=numerics_from(values),

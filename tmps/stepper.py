@@ -106,14 +106,16 @@ class Solver:
         self.b = ti.field(ti.f64, n)
         self.diag = ti.field(ti.f64, n)
         self.cg = [ti.field(ti.f64, n) for _ in range(4)]  # r, z, d, q
-        self.a_count = ti.field(ti.i32, n)
-        self.a_start = ti.field(ti.i32, n + 1)
-        self.a_capacity = max(1, n * 64)
-        self.a_col = ti.field(ti.i32, self.a_capacity)
-        self.a_val = ti.field(ti.f64, self.a_capacity)
+        self.a_len = ti.field(ti.i32, n)  # off-diagonals of row i, stored in its neighbour-list slots
+        self._alloc_matrix()
         self.info = ti.field(ti.f64, 4)
         self.surface_tension = surface_tension  # None: the stage does not exist
         self.last = StepInfo()
+
+    def _alloc_matrix(self) -> None:
+        self.a_capacity = self.nl.capacity
+        self.a_col = ti.field(ti.i32, self.a_capacity)
+        self.a_val = ti.field(ti.f64, self.a_capacity)
 
     # -- stages -----------------------------------------------------------
     def neighbour_search(self) -> None:
@@ -154,20 +156,16 @@ class Solver:
         else:
             coef_pnd, coef_div = num.relax * rho / dt**2, 0.0
         pressure.source_term(s.kind, s.surface, s.nd, s.div, k.n0_pnd, coef_pnd, coef_div, self.b)
-        pressure.count_row_entries(s.pos, s.kind, s.surface, nl.start, nl.nbr, k.re_lap, self.a_count)
-        total = int(neighbours.exclusive_scan(self.a_count, self.a_start))
-        if total > self.a_capacity:
-            self.a_capacity = int(total * 1.25) + 1
-            self.a_col = ti.field(ti.i32, self.a_capacity)
-            self.a_val = ti.field(ti.f64, self.a_capacity)
+        if self.a_capacity != nl.capacity:  # the neighbour list grew
+            self._alloc_matrix()
         pressure.fill_matrix(s.pos, s.kind, s.surface, nl.start, nl.nbr, k.re_lap, self.wk, k.c_lap,
-                             num.compressibility * rho / dt**2, self.a_start, self.a_col, self.a_val, self.diag)
+                             num.compressibility * rho / dt**2, self.a_len, self.a_col, self.a_val, self.diag)
         pressure.mask_unknowns(s.kind, s.surface, s.x)
 
     def solve_pressure(self) -> None:
         s, num = self.state, self.num
         r, z, d, q = self.cg
-        linsolve.pcg_jacobi(self.a_start, self.a_col, self.a_val, self.diag, self.b, s.x, r, z, d, q,
+        linsolve.pcg_jacobi(self.nl.start, self.a_len, self.a_col, self.a_val, self.diag, self.b, s.x, r, z, d, q,
                             num.cg_tol, num.cg_max_iter, self.info)
         pressure.store_pressure(s.x, s.kind, int(num.clamp_negative), s.p)
         info = self.info.to_numpy()
@@ -225,9 +223,9 @@ class Solver:
         import scipy.sparse as sp
 
         n = self.state.n
-        start = self.a_start.to_numpy()
-        col = self.a_col.to_numpy()[: start[-1]]
-        val = self.a_val.to_numpy()[: start[-1]]
-        rows = np.repeat(np.arange(n), np.diff(start))
+        start, length = self.nl.start.to_numpy()[:n], self.a_len.to_numpy()
+        slots = np.concatenate([np.arange(a, a + m) for a, m in zip(start, length)]).astype(np.int64)
+        col, val = self.a_col.to_numpy()[slots], self.a_val.to_numpy()[slots]
+        rows = np.repeat(np.arange(n), length)
         off = sp.csr_matrix((val, (rows, col)), shape=(n, n))
         return (off + sp.diags(self.diag.to_numpy())).tocsr(), self.b.to_numpy()

@@ -1,7 +1,7 @@
 """Preconditioned conjugate gradient for the pressure equation, in f64.
 
-A is symmetric positive (semi-)definite, stored as CSR off-diagonals plus a
-diagonal (see pressure.py).  The whole iteration runs in ONE serialized
+A is symmetric positive (semi-)definite, stored as off-diagonals in the
+neighbour-list slots plus a diagonal (see pressure.py).  The whole iteration runs in ONE serialized
 kernel: on these 2-core CPUs a kernel launch costs about 0.1 ms, more than a
 CG iteration's arithmetic at small N (TAICHI.md), and serial dot products are
 deterministic.
@@ -16,16 +16,18 @@ import taichi as ti
 
 
 @ti.func
-def matvec(a_start, a_col, a_val, diag, v, out, n: ti.i32):
+def matvec(a_start, a_len, a_col, a_val, diag, v, out, n: ti.i32):
+    """out = A v, row i's off-diagonals in a_col/a_val[a_start[i] : a_start[i] + a_len[i]]."""
     for i in range(n):
         s = diag[i] * v[i]
-        for k in range(a_start[i], a_start[i + 1]):
+        for k in range(a_start[i], a_start[i] + a_len[i]):
             s += a_val[k] * v[a_col[k]]
         out[i] = s
 
 
 @ti.kernel
-def pcg_jacobi(a_start: ti.template(), a_col: ti.template(), a_val: ti.template(), diag: ti.template(),
+def pcg_jacobi(a_start: ti.template(), a_len: ti.template(), a_col: ti.template(), a_val: ti.template(),
+               diag: ti.template(),
                b: ti.template(), x: ti.template(), r: ti.template(), z: ti.template(), d: ti.template(),
                q: ti.template(), tol: ti.f64, max_iter: ti.i32, info: ti.template()):
     """Solve A x = b from the initial x; info = [iterations, true relative residual, ||b||]."""
@@ -36,7 +38,7 @@ def pcg_jacobi(a_start: ti.template(), a_col: ti.template(), a_val: ti.template(
         for i in range(n):
             bb += b[i] * b[i]
         b_norm = ti.sqrt(bb)
-        matvec(a_start, a_col, a_val, diag, x, q, n)
+        matvec(a_start, a_len, a_col, a_val, diag, x, q, n)
         rz = 0.0
         rr = 0.0
         for i in range(n):
@@ -51,7 +53,7 @@ def pcg_jacobi(a_start: ti.template(), a_col: ti.template(), a_val: ti.template(
                 x[i] = 0.0
             rr = 0.0
         while it < max_iter and ti.sqrt(rr) > tol * b_norm:
-            matvec(a_start, a_col, a_val, diag, d, q, n)
+            matvec(a_start, a_len, a_col, a_val, diag, d, q, n)
             dq = 0.0
             for i in range(n):
                 dq += d[i] * q[i]
@@ -72,7 +74,7 @@ def pcg_jacobi(a_start: ti.template(), a_col: ti.template(), a_val: ti.template(
                 d[i] = z[i] + beta * d[i]
             it += 1
         # true residual
-        matvec(a_start, a_col, a_val, diag, x, q, n)
+        matvec(a_start, a_len, a_col, a_val, diag, x, q, n)
         tr = 0.0
         for i in range(n):
             e = b[i] - q[i]

@@ -21,7 +21,8 @@ Ikeda et al. 2001), both documented stabilisers.  alpha > 0 also keeps A
 non-singular for a fluid cluster that touches no free surface.
 
 Rows of non-unknowns are the identity with b = 0, so the solver can treat
-every particle index as a row.
+every particle index as a row.  Off-diagonals are stored in the slots of the
+neighbour list (a_col, a_val of the list's capacity, a_len entries per row).
 """
 
 import taichi as ti
@@ -71,30 +72,19 @@ def source_term(kind: ti.template(), surface: ti.template(), nd: ti.template(), 
 
 
 @ti.kernel
-def count_row_entries(pos: ti.template(), kind: ti.template(), surface: ti.template(), start: ti.template(),
-                      nbr: ti.template(), re: float, count: ti.template()):
-    """count[i] = off-diagonal entries of row i (unknown j within re)."""
-    for i in pos:
-        n = 0
-        if is_unknown(kind, surface, i):
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                r_ij = (pos[j] - pos[i]).norm()
-                n += ti.cast(r_ij < re and is_unknown(kind, surface, j), ti.i32)
-        count[i] = n
-
-
-@ti.kernel
 def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(), start: ti.template(),
                 nbr: ti.template(), re: float, wk: ti.template(), c_lap: ti.f64, diag_extra: ti.f64,
-                a_start: ti.template(), a_col: ti.template(), a_val: ti.template(), diag: ti.template()):
-    """The rows of A in CSR (a_start, a_col, a_val) and its diagonal ``diag``.
+                a_len: ti.template(), a_col: ti.template(), a_val: ti.template(), diag: ti.template()):
+    """The off-diagonals of A and its diagonal ``diag``.
 
-    c_lap = 2d/(lambda n0) (1/m^2); diag_extra = alpha rho / dt^2 (1/m^2)."""
+    Row i's off-diagonals sit in the slots of its neighbour list,
+    a_col/a_val[start[i] : start[i] + a_len[i]], so no counting pass or
+    prefix sum is needed.  c_lap = 2d/(lambda n0) (1/m^2);
+    diag_extra = alpha rho / dt^2 (1/m^2)."""
     for i in pos:
+        k_out = start[i]
         if is_unknown(kind, surface, i):
             d = diag_extra
-            k_out = a_start[i]
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
                 if kind[j] != DUMMY:
@@ -109,6 +99,7 @@ def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(),
             diag[i] = d
         else:
             diag[i] = 1.0
+        a_len[i] = k_out - start[i]
 
 
 @ti.kernel

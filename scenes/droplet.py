@@ -1,0 +1,136 @@
+"""Droplet: a 2D drop of water held together by surface tension, no gravity, no walls.
+
+What is simulated: a drop of equal area pi R^2 (R = 5 mm, 20 particles across
+at l0 = 0.5 mm), initially at rest, shaped as a circle, a square or an ellipse
+(semi-axes a = R / sqrt(aspect) along x, b = R sqrt(aspect) along y), with the
+surface-tension model of the paper (III.2, eqs. 8 to 14, after Himeno and
+Watanabe 1999) in zero gravity.
+
+What to expect:
+    circle   stays round; the mean interior pressure is the 2D Laplace
+             pressure sigma / R (14.6 Pa for water at R = 5 mm);
+    square   its corners round off and it relaxes toward a circle: the
+             perimeter falls from 4 sqrt(pi) R toward 2 pi R (about 11 %),
+             with capillary oscillations on the way;
+    ellipse  oscillates in the n = 2 mode (elongated along y, then along x,
+             ...) with omega^2 = n (n^2 - 1) sigma / (rho R^3) = 6 sigma / (rho R^3)
+             (Rayleigh 1879, Lamb 1932, 2D inviscid drop), a period of 0.106 s
+             for water at R = 5 mm; viscous decay 4 nu / R^2 = 0.16 1/s.
+
+Run (about 30 s for 0.3 s simulated at l0 = 0.5 mm, 2 cores; --dt auto is
+limited by the capillary time step sqrt(rho l0^3 / (2 pi sigma)) = 0.52 ms):
+    tmps run scenes/droplet.py
+    tmps run scenes/droplet.py --set shape=square
+    tmps run scenes/droplet.py --preset laplace
+"""
+
+import numpy as np
+
+from tmps import geometry as geo
+from tmps.params import Param, common, with_surface_tension
+from tmps.scene import layout_for, make_scene
+
+NAME = "droplet"
+
+# -- Parameters ---------------------------------------------------------------
+PARAMETERS = {
+    **with_surface_tension(common(g=0.0, t_end=0.3, l0=0.5e-3, snapshot_every=0.01, series_every=1.0e-3)),
+    "shape": Param("ellipse", "", "initial shape (all of area pi radius^2): circle, square or ellipse",
+                   choices=("circle", "square", "ellipse")),
+    "radius": Param(5.0e-3, "m", "radius R of the circle of equal area", (1.0e-4, 1.0)),
+    "aspect": Param(1.15, "", "ellipse semi-axis ratio b/a (b along y); 1 = circle", (0.2, 5.0)),
+    "domain_pad": Param(3.0, "R", "the domain extends this many radii beyond the drop", (0.5, 20.0)),
+    "interior_depth": Param(3.0, "l0", "interior pressure: fluid farther than this inside the surface",
+                            (0.0, 50.0)),
+}
+PRESETS = {
+    "ci": {"radius": 0.02, "l0": 0.004, "t_end": 0.05},
+    "laplace": {"shape": "circle"},
+    "relax": {"shape": "square"},
+    "fine": {"l0": 0.25e-3},
+}
+
+
+def build(p):
+    # -- Geometry -------------------------------------------------------------
+    # centred on a lattice point, so the initial drop is mirror-symmetric in x and y
+    h = geo.row_pitch(p.lattice, p.l0)
+    xc, yc = (0.25 * p.l0 if p.lattice == "staggered" else 0.5 * p.l0), 0.5 * h
+    R = p.radius
+    if p.shape == "circle":
+        ax, ay = R, R
+        region = geo.Ellipse(xc, yc, ax, ay)
+    elif p.shape == "ellipse":
+        ax, ay = R / np.sqrt(p.aspect), R * np.sqrt(p.aspect)
+        region = geo.Ellipse(xc, yc, ax, ay)
+    else:  # square of side sqrt(pi) R
+        ax = ay = 0.5 * np.sqrt(np.pi) * R
+        region = geo.Box(xc - ax, yc - ay, xc + ax, yc + ay)
+    lay = layout_for(p)
+    lay.fluid.append(region)
+    particles = lay.build()
+    pad = max(ax, ay) + p.domain_pad * R
+    domain = geo.Box(xc - pad, yc - pad, xc + pad, yc + pad)
+
+    # -- Physics --------------------------------------------------------------
+    rho, sigma = p.rho, p.sigma
+    area = geo.cell_area(p.lattice, p.l0)  # m^2 per particle
+    omega2 = 6.0 * sigma / (rho * R**3)  # 1/s^2, n = 2 capillary mode (Rayleigh, Lamb)
+    exact_pressure = None
+    if p.shape == "circle":
+        def exact_pressure(pos):
+            """sigma / R (Pa): the 2D Laplace pressure inside a circular drop (interior value)."""
+            return np.full(len(pos), sigma / R)
+
+    # -- Numerics -------------------------------------------------------------
+    # velocity scale for the Courant floor: the capillary velocity sqrt(sigma / (rho R)) (m/s)
+    u_ref = float(np.sqrt(sigma / (rho * R))) if sigma > 0 else 0.0
+    n_sectors = max(8, int(round(2.0 * np.pi * R / p.l0)))
+
+    # -- Outputs --------------------------------------------------------------
+    def boundary(x):
+        """Boundary polygon (m, (K, 2), counter-clockwise) of fluid positions x (m).
+
+        The plane around the centroid is cut into n_sectors = 2 pi R / l0 equal
+        angular sectors; each non-empty sector contributes its farthest particle.
+        Independent of the surface flags; valid for star-shaped drops."""
+        d = x - x.mean(axis=0)
+        th = np.arctan2(d[:, 1], d[:, 0])
+        r2 = np.einsum("ij,ij->i", d, d)
+        sector = np.minimum((th + np.pi) / (2 * np.pi) * n_sectors, n_sectors - 1).astype(int)
+        order = np.lexsort((r2, sector))  # by sector, then by radius: last of each sector is farthest
+        last = np.r_[sector[order][1:] != sector[order][:-1], True]
+        return x[order[last]]
+
+    def observables(s):
+        """Drop diagnostics from the host state (SI units), one series.csv column each:
+        interior_pressure (Pa): mean p of fluid farther than interior_depth l0 from
+            the boundary polygon's vertices;
+        perimeter (m): length of the closed boundary polygon (see ``boundary``);
+        deformation: (<x'^2> - <y'^2>) / (<x'^2> + <y'^2>), x' = x - centroid,
+            signed n = 2 mode (about (a - b) / R for an ellipse close to a circle);
+        mode2_amplitude (m): R_eq deformation / 2 with R_eq = sqrt(2 (<x'^2> + <y'^2>)),
+            about (a - b) / 2 (positive when elongated along x);
+        kinetic_energy (J/m per unit depth): 1/2 rho A_cell sum |u|^2."""
+        fluid = s["kind"] == geo.FLUID
+        x, u, pr = s["pos"][fluid], s["vel"][fluid], s["p"][fluid]
+        b = boundary(x)
+        perimeter = float(np.sum(np.linalg.norm(np.roll(b, -1, axis=0) - b, axis=1)))
+        from scipy.spatial import cKDTree
+
+        depth, _ = cKDTree(b).query(x)
+        inner = depth > p.interior_depth * p.l0
+        d = x - x.mean(axis=0)
+        ixx, iyy = np.mean(d[:, 0] ** 2), np.mean(d[:, 1] ** 2)
+        deformation = float((ixx - iyy) / (ixx + iyy))
+        return {"interior_pressure": float(np.mean(pr[inner])) if inner.any() else float("nan"),
+                "perimeter": perimeter,
+                "deformation": deformation,
+                "mode2_amplitude": float(0.5 * np.sqrt(2.0 * (ixx + iyy)) * deformation),
+                "kinetic_energy": float(0.5 * rho * area * np.sum(u**2))}
+
+    return make_scene(NAME, vars(p), particles, domain=domain, observables=observables,
+                      exact_pressure=exact_pressure, u_ref=u_ref,
+                      info={"laplace_pressure": sigma / R, "omega2_theory": omega2,
+                            "period_theory": 2.0 * np.pi / np.sqrt(omega2) if omega2 > 0 else float("inf"),
+                            "semi_axes": [ax, ay], "centre": [xc, yc]})

@@ -1,0 +1,155 @@
+"""A vertical pipe standing in a water tank (Tanaka, Mukai and Taruya 2004).
+
+What is simulated: a 2D tank of water 70 mm deep with a vertical pipe of
+10 mm inner width whose lower end is submerged.  Until t = 0 the pipe's top is
+sealed, so the pipe holds no water above its lower end; at t = 0 the seal is
+removed.  The pressure difference between the tank at the pipe's lower end
+(rho g times the submergence) and the pipe (atmospheric) drives the water up
+the pipe: the column rises, overshoots the tank level, oscillates about two
+periods with decaying amplitude and settles (paper, sections V and VI).
+
+    y
+    ^         |<- w ->|
+    |  tank   |  pipe |                   pipe_top  (pipe walls end here)
+    |  wall   ||     ||
+    |   |     ||     ||
+    |   |~~~~~||     ||~~~~~~~~~~~~~~|    depth     (water surface at t = 0)
+    |   |     ||     ||              |
+    |   |     ||_____||              |    pipe_bottom (lower end, open)
+    |   |                            |
+    |   |____________________________|    floor y = 0
+    +---|----------------------------|--> x
+        0        x_c = pipe_x        width
+    w = pipe_width (inner), each pipe wall pipe_wall thick; the pipe is empty
+    above pipe_bottom at t = 0.
+
+Expect (default, l0 = 1 mm): the column peaks near 70 mm at about 0.2 s;
+the first period is close to the rigid-column estimate
+omega^2 = g (1 + A_p/A_r) / (L + l_a).  About 3 minutes for 2 s on 2 cores.
+
+Run:
+    tmps run scenes/pipe_in_tank.py                   # default, 2 s
+    tmps run scenes/pipe_in_tank.py --preset paper    # l0 = 0.69 mm, dt = 1e-5 s
+    tmps run scenes/pipe_in_tank.py --preset classroom
+"""
+
+import math
+
+import numpy as np
+
+from tmps import geometry as geo
+from tmps import observables as obs
+from tmps.params import Param, common, with_surface_tension
+from tmps.scene import GeometryError, layout_for, make_scene
+
+NAME = "pipe_in_tank"
+
+# -- Parameters ---------------------------------------------------------------
+PARAMETERS = {
+    **with_surface_tension(common(t_end=2.0, l0=1.0e-3, snapshot_every=0.01, series_every=1.0e-3)),
+    "width": Param(0.100, "m", "tank inner width", (0.02, 2.0)),
+    "depth": Param(0.070, "m", "water depth at t = 0 outside the pipe", (0.01, 1.0)),
+    "pipe_width": Param(0.010, "m", "pipe inner width w", (0.002, 0.5)),
+    "pipe_wall": Param(0.008, "m", "pipe wall thickness (>= re_max l0, so inside and outside never "
+                       "interact through it)", (0.0005, 0.1)),
+    "pipe_bottom": Param(0.020, "m", "height of the pipe's lower end above the floor", (0.001, 1.0)),
+    "pipe_top": Param(0.150, "m", "height of the pipe's top above the floor (also the tank walls' height)",
+                      (0.02, 2.0)),
+    "pipe_x": Param(0.0, "m", "pipe centre line x (0 = tank centre)", (0.0, 2.0)),
+    "min_across": Param(4, "", "fewest particles allowed across the pipe's inner width", (1, 1000)),
+}
+PRESETS = {
+    # the paper's resolution and fixed time step (section V); thinner walls as in NOTES.md
+    "paper": {"l0": 0.69e-3, "dt": 1.0e-5, "pipe_wall": 3.0e-3},
+    # coarse: 1 s simulated with frames in well under a minute (classroom demos)
+    "classroom": {"l0": 2.0e-3, "t_end": 1.0, "snapshot_every": 0.02},
+    # the coarsest that builds: for the end-to-end CLI test
+    "ci": {"pipe_width": 0.016, "pipe_wall": 0.016, "min_across": 3},
+}
+
+
+def build(p):
+    # -- Geometry -------------------------------------------------------------
+    xc = p.pipe_x if p.pipe_x > 0 else p.width / 2
+    w, T, y_low = p.pipe_width, p.pipe_wall, p.pipe_bottom
+    re_max_m = max(p.re_pnd, p.re_grad, p.re_lap, p.re_visc, p.quad_outer) * p.l0
+    _check_geometry(p, xc, re_max_m)
+    lay = layout_for(p)
+    t_tank = (lay.wall_depth + lay.dummy_depth + 1.0) * p.l0
+    inner = geo.tank(lay, p.width, p.pipe_top, t_tank)
+    channel = geo.vertical_pipe(lay, xc, w, T, y_low, p.pipe_top)
+    lay.fluid.append(geo.Box(0.0, 0.0, p.width, p.depth))
+    lay.exclude.append(channel)  # sealed top: no water in the pipe above its lower end
+    particles = lay.build()
+    domain = geo.Box(0.0, 0.0, p.width, p.pipe_top + 0.5 * p.depth)
+
+    # -- Physics: the rigid-column (U-tube) estimate ----------------------------
+    A_p = w  # pipe cross-section per unit depth (m)
+    A_r = p.width - w - 2 * T  # free-surface width outside the pipe (m)
+    level_eq = (A_r * p.depth + A_p * y_low) / (A_r + A_p)  # both surfaces at rest (m)
+    L_eq = level_eq - y_low  # column length at rest (m)
+
+    def rigid_column_period(l_a: float) -> float:
+        """T = 2 pi / omega, omega^2 = g (1 + A_p/A_r) / (L + l_a) (s); l_a in m."""
+        return 2 * math.pi / math.sqrt(p.g * (1 + A_p / A_r) / (L_eq + l_a))
+
+    # -- Outputs --------------------------------------------------------------
+    h = geo.row_pitch(p.lattice, p.l0)
+    gap = 2.5 * p.l0  # a jump larger than this separates a droplet from the column
+    xl, xr = xc - w / 2, xc + w / 2
+    probe_r = max(2.1 * p.l0, 1.5e-3)
+    probe_dy = 3.0e-3
+    p_in_at = (xc, y_low + probe_dy)
+    p_out_at = (xl - T - 5.0e-3, y_low + probe_dy)
+    out_l = (4 * p.l0, xl - T - 4 * p.l0)
+    out_r = (xr + T + 4 * p.l0, p.width - 4 * p.l0)
+
+    def observables(s):
+        y_start = y_low - 3 * p.l0
+        centre = obs.strip_surface(s, xc - w / 4, xc + w / 4, y_start, gap, h / 2)
+        near_wall = np.nanmean([obs.strip_surface(s, xl, xl + 1.5 * p.l0, y_start, gap, h / 2),
+                                obs.strip_surface(s, xr - 1.5 * p.l0, xr, y_start, gap, h / 2)])
+        levels = [obs.strip_surface(s, a, a + 2 * p.l0, 0.0, gap, h / 2)
+                  for lo, hi in (out_l, out_r) for a in np.arange(lo, hi - 2 * p.l0, 2 * p.l0)]
+        fluid = s["kind"] == geo.FLUID
+        inside = fluid & (s["pos"][:, 0] > xl) & (s["pos"][:, 0] < xr) & (s["pos"][:, 1] > y_low)
+        return {
+            "column_length": max(0.0, centre - y_low),
+            "tank_level": float(np.nanmedian(levels)),
+            "pipe_mean_velocity": float(np.mean(s["vel"][inside, 1])) if inside.any() else 0.0,
+            "p_inside": obs.probe_pressure(s, p_in_at, probe_r),
+            "p_outside": obs.probe_pressure(s, p_out_at, probe_r),
+            "meniscus": centre - near_wall,
+            "kinetic_energy": obs.kinetic_energy(s, p.rho, geo.cell_area(p.lattice, p.l0)),
+        }
+
+    info = {
+        "pipe_x": xc, "A_p": A_p, "A_r": A_r, "level_eq": level_eq, "column_length_eq": L_eq,
+        "rigid_column_period_la0": rigid_column_period(0.0),
+        "rigid_column_period_la_w": rigid_column_period(w),
+        "probe_inside": p_in_at, "probe_outside": p_out_at, "probe_radius": probe_r,
+        "column_length_definition": "centre-strip (|x - x_c| < w/4) connected top + pitch/2 - pipe_bottom",
+    }
+    return make_scene(NAME, vars(p), particles, domain, observables=observables,
+                      u_ref=math.sqrt(2 * p.g * (p.depth - y_low)), info=info)
+
+
+def _check_geometry(p, xc, re_max_m):
+    """Refuse geometries the method cannot resolve (issue: clear errors before any kernel)."""
+    w, T = p.pipe_width, p.pipe_wall
+    if not (p.pipe_bottom < p.depth):
+        raise GeometryError(f"pipe_bottom = {p.pipe_bottom} m must lie below the water depth {p.depth} m "
+                            "(the pipe's lower end must be submerged)")
+    if not (p.pipe_top > p.depth):
+        raise GeometryError(f"pipe_top = {p.pipe_top} m must be above the water depth {p.depth} m")
+    if xc - w / 2 - T <= 0 or xc + w / 2 + T >= p.width:
+        raise GeometryError(f"the pipe (centre {xc} m, inner width {w} m, walls {T} m) does not fit in the "
+                            f"tank of width {p.width} m")
+    if T < re_max_m:
+        raise GeometryError(f"pipe_wall = {T} m is thinner than the largest interaction radius "
+                            f"{re_max_m:.4g} m (= re_max l0): fluid inside and outside would interact through "
+                            f"the wall; use pipe_wall >= {re_max_m:.4g} or a smaller l0")
+    across = w / p.l0
+    if across < p.min_across:
+        raise GeometryError(f"only {across:.1f} particles across the pipe (pipe_width / l0); at least "
+                            f"min_across = {p.min_across} are needed: use l0 <= {w / p.min_across:.3g} m")

@@ -1,0 +1,57 @@
+"""Host-side observables computed from a state dict (numpy arrays, SI units).
+
+The state dict has the snapshot names: ``pos`` (N,2) m, ``vel`` (N,2) m/s,
+``p`` (N,) Pa, ``n``, ``kind``, ``surface``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .geometry import FLUID
+
+
+def connected_top(y: np.ndarray, y_start: float, gap: float) -> float:
+    """Top of the body that reaches up from ``y_start`` without a vertical gap.
+
+    ``y`` are particle heights (m) in a vertical strip.  Walking up from the
+    lowest height at or above ``y_start``, the body ends at the first jump
+    between consecutive heights larger than ``gap`` (m): particles above it
+    (a detached droplet, a splash) do not count.  Returns the top particle's
+    height, or nan if the strip holds no particle at or above ``y_start``.
+    """
+    ys = np.sort(y[y >= y_start])
+    if ys.size == 0:
+        return float("nan")
+    jumps = np.nonzero(np.diff(ys) > gap)[0]
+    return float(ys[jumps[0]] if jumps.size else ys[-1])
+
+
+def strip_surface(state: dict, x0: float, x1: float, y_start: float, gap: float, half_pitch: float) -> float:
+    """Free-surface height (m) in the strip x0 < x < x1: the connected top
+    (``connected_top``) plus half a lattice row pitch, since a row of particle
+    centres at y stands for water up to y + pitch/2."""
+    pos, fluid = state["pos"], state["kind"] == FLUID
+    sel = fluid & (pos[:, 0] > x0) & (pos[:, 0] < x1)
+    top = connected_top(pos[sel, 1], y_start, gap)
+    return top + half_pitch if np.isfinite(top) else float("nan")
+
+
+def probe_pressure(state: dict, point, radius: float) -> float:
+    """Pressure (Pa) at ``point``: mean of fluid-particle pressures within
+    ``radius`` (m), weighted by 1 - r^2/radius^2 (a smooth, positive kernel, so
+    the value does not jump as particles cross the radius).  nan if no fluid
+    particle is that close."""
+    pos, fluid = state["pos"], state["kind"] == FLUID
+    r2 = np.sum((pos - np.asarray(point)) ** 2, axis=1)
+    sel = fluid & (r2 < radius**2)
+    if not sel.any():
+        return float("nan")
+    w = 1.0 - r2[sel] / radius**2
+    return float(np.sum(w * state["p"][sel]) / np.sum(w))
+
+
+def kinetic_energy(state: dict, rho: float, area: float) -> float:
+    """Kinetic energy per unit depth (J/m) of the fluid: sum 1/2 rho area |u|^2."""
+    fluid = state["kind"] == FLUID
+    return float(0.5 * rho * area * np.sum(state["vel"][fluid] ** 2))
