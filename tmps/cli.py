@@ -30,6 +30,13 @@ def _add_run(sub) -> None:
     r.add_argument("--snapshot-every", type=str, help="snapshot interval (s)")
     r.add_argument("--arch", help="Taichi backend: cpu (default), cuda, vulkan, metal, gpu; or $TMPS_ARCH")
     r.add_argument("--force", action="store_true", help="replace results already in the output folder")
+    r.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last checkpoint "
+                   "(give the same scene, preset and parameters)")
+    r.add_argument("--checkpoint-every", type=float, default=0.1, metavar="S",
+                   help="checkpoint interval in simulated seconds (default 0.1; 0 = only when stopped)")
+    r.add_argument("--frames-every", type=float, default=0.0, metavar="S",
+                   help="render a pressure frame into DIR/frames every S simulated seconds")
+    r.add_argument("--vtk", action="store_true", help="also write ParaView files (vtk/*.vtu, vtk/run.pvd)")
     r.add_argument("--quiet", action="store_true", help="no progress line")
 
 
@@ -46,23 +53,47 @@ def cmd_run(args) -> int:
     from .runner import RunDirExists, run
     from .scene import GeometryError, load_scene
 
+    overrides = _overrides(args)
+    if args.resume:
+        overrides = _resume_overrides(Path(args.resume), overrides)
+        if overrides is None:
+            return 2
     try:
-        scene = load_scene(args.scene, preset=args.preset, overrides=_overrides(args))
+        scene = load_scene(args.scene, preset=None if args.resume else args.preset, overrides=overrides)
     except (ParameterError, GeometryError, FileNotFoundError) as e:
         print(f"tmps run: {e}", file=sys.stderr)
         return 2
-    out = Path(args.out) if args.out else Path("renders") / scene.name
+    out = Path(args.resume or args.out or Path("renders") / scene.name)
     from .backend import BackendError
 
     try:
-        res = run(scene, out, force=args.force, arch=args.arch, progress=not args.quiet)
-    except (RunDirExists, BackendError) as e:
+        res = run(scene, out, force=args.force, resume=bool(args.resume), arch=args.arch,
+                  progress=not args.quiet, frames_every=args.frames_every, vtk=args.vtk,
+                  checkpoint_every=args.checkpoint_every)
+    except (RunDirExists, BackendError, FileNotFoundError, ValueError) as e:
         print(f"tmps run: {e}", file=sys.stderr)
         return 2
     c = scene.particles.counts()
     print(f"{res.status}: {scene.name}, {c['fluid']} fluid + {c['wall']} wall + {c['dummy']} dummy particles, "
           f"{res.steps} steps to t = {res.t:.4f} s in {res.wall_s:.1f} s -> {out}")
     return 0 if res.status == "finished" else 1
+
+
+def _resume_overrides(run_dir: Path, given: dict) -> dict | None:
+    """A resumed run takes every parameter from the run's manifest; only t_end may change."""
+    import json
+
+    man = run_dir / "manifest.json"
+    if not man.exists():
+        print(f"tmps run: --resume {run_dir}: no manifest.json there", file=sys.stderr)
+        return None
+    values = json.loads(man.read_text())["params"]
+    other = sorted(k for k in given if k != "t_end" and str(given[k]) != str(values.get(k)))
+    if other:
+        print(f"tmps run: --resume continues with the run's own parameters; only --t-end may change "
+              f"(got {', '.join(other)})", file=sys.stderr)
+        return None
+    return {**values, **({"t_end": given["t_end"]} if "t_end" in given else {})}
 
 
 def cmd_params(args) -> int:

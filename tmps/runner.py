@@ -1,29 +1,36 @@
-"""The run loop: time-step control, output schedule, progress, failure handling.
+"""The run loop: time-step control, output schedule, health, checkpoints.
 
 Outputs in the run folder (README, "Outputs"):
     manifest.json            parameters, versions, counts, steps, wall time, status
     series.csv               one row per ``series_every`` of simulated time
     snapshots/snap_*.npz     the particle state every ``snapshot_every``
+    checkpoint/state.npz     everything needed to resume bit for bit
+    frames/*.png             with ``frames_every``: frames rendered during the run
+    vtk/*.vtu, vtk/run.pvd   with ``vtk``: ParaView files, one per snapshot
 
-A run that stops on an error (a health check, an exception, Ctrl-C) writes a
-final snapshot, flushes the series and records status "failed" with the reason.
+Health checks run every step (``check_health``).  A fatal one, an exception,
+Ctrl-C or SIGTERM stops the run after the current step: it writes a final
+snapshot and a checkpoint, flushes the series, records status "failed" (or
+"interrupted") with the reason, and nothing written so far is lost.
 """
 
 from __future__ import annotations
 
 import math
 import shutil
+import signal
 import sys
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from . import __version__, backend
-from .outputs.files import atomic_write_json
+from .outputs.files import atomic_savez, atomic_write_json
 from .outputs.series import SeriesWriter
-from .outputs.snapshots import SnapshotWriter
+from .outputs.snapshots import SnapshotWriter, list_snapshots, load_snapshot
 from .scene import Scene
 
 
@@ -35,7 +42,16 @@ class SimulationError(RuntimeError):
     """A health check stopped the run."""
 
 
+class Interrupted(RuntimeError):
+    """SIGINT or SIGTERM asked the run to stop."""
+
+
 OUTPUT_NAMES = ("manifest.json", "series.csv", "snapshots", "checkpoint", "frames", "vtk")
+
+# health limits (the README documents them)
+COURANT_FATAL = 1.0  # u_max dt / l0 above this: particles jump over neighbours
+DENSITY_FATAL = 3.0  # max n*/n0 above this: particles have collapsed onto each other
+CG_FAIL_STREAK = 20  # consecutive solves at the iteration cap
 
 
 def prepare_out_dir(out: Path, force: bool) -> None:
@@ -43,7 +59,7 @@ def prepare_out_dir(out: Path, force: bool) -> None:
     existing = [n for n in OUTPUT_NAMES if (out / n).exists()]
     if existing and not force:
         raise RunDirExists(f"{out} already holds results ({', '.join(existing)}); "
-                           "choose another --out or pass --force to replace them")
+                           "choose another --out, pass --force to replace them, or --resume to continue")
     for n in existing:
         target = out / n
         shutil.rmtree(target) if target.is_dir() else target.unlink()
@@ -91,121 +107,291 @@ class Progress:
         self.t_end, self.enabled, self.every_s = t_end, enabled, every_s
         self.t0 = time.monotonic()
         self.last = -1e9
+        self.step0 = None
+        self.sim0 = None
 
     def show(self, t: float, step: int, final: bool = False) -> None:
         now = time.monotonic()
+        if self.step0 is None:
+            self.step0, self.sim0 = step, t
         if not self.enabled or (not final and now - self.last < self.every_s):
             return
         self.last = now
         el = now - self.t0
-        rate = step / el if el > 0 else 0.0
-        left = el * (self.t_end - t) / t if t > 0 else float("nan")
+        rate = (step - self.step0) / el if el > 0 else 0.0
+        done = t - self.sim0
+        left = el * (self.t_end - t) / done if done > 0 else float("nan")
         eta = time.strftime("%H:%M:%S", time.gmtime(left)) if math.isfinite(left) else "--:--:--"
-        sys.stderr.write(f"\r t = {t:.4f} / {self.t_end:.4f} s  step {step}  {rate:.0f} steps/s  "
-                         f"left {eta}  ")
+        sys.stderr.write(f"\r t = {t:.4f} / {self.t_end:.4f} s  step {step}  {rate:.0f} steps/s  left {eta}  ")
         if final:
             sys.stderr.write("\n")
         sys.stderr.flush()
 
 
-def run(scene: Scene, out: str | Path, *, force: bool = False, arch: str | None = None,
-        progress: bool = True, surface_tension_factory=None) -> RunResult:
-    """Simulate ``scene`` to its end time, writing outputs into ``out``."""
-    out = Path(out)
-    prepare_out_dir(out, force)
-    values = scene.values
-    backend.init(arch=arch, precision=values["precision"], threads=values["threads"] or None)
+class StopSignals:
+    """Turn SIGINT / SIGTERM into a flag checked after each step (main thread only)."""
 
-    import taichi as ti
+    def __init__(self):
+        self.received = None
+        self._old = {}
 
-    from .stepper import Solver
+    def __enter__(self):
+        import threading
 
-    solver = Solver(scene)
-    if scene.physics.sigma > 0:
-        from .surface_tension import SurfaceTension
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handle)
+        return self
 
-        solver.surface_tension = SurfaceTension(solver)
-    manifest = {
-        "scene": scene.name, "status": "running", "reason": "",
-        "params": values, "info": scene.info,
-        "counts": scene.particles.counts(),
-        "domain": [[scene.domain.x0, scene.domain.y0], [scene.domain.x1, scene.domain.y1]],
-        "versions": {"tmps": __version__, "taichi": ".".join(map(str, ti.__version__)),
-                     "numpy": np.__version__, "python": sys.version.split()[0]},
-        "backend": vars(backend.current()),
-        "constants": vars(solver.k),
-        "steps": 0, "t": 0.0, "wall_s": 0.0,
-    }
-    atomic_write_json(out / "manifest.json", manifest)
-    series = SeriesWriter(out / "series.csv")
-    snaps = SnapshotWriter(out / "snapshots", scene.numerics.l0)
+    def _handle(self, signum, frame):
+        self.received = signal.Signals(signum).name
 
-    t, step, dt = 0.0, 0, 0.0
-    wall0 = time.monotonic()
-    next_series, next_snap = 0.0, 0.0
-    status, reason = "finished", ""
-    prog = Progress(scene.t_end, progress)
-    solver.initialise()
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        return False
 
-    written = {"series": None, "snap": None}  # time of the last row / snapshot
 
-    def record(final: bool = False) -> None:
-        nonlocal next_series, next_snap
+class Runner:
+    """One run of one scene into one folder."""
+
+    def __init__(self, scene: Scene, out: str | Path, *, arch: str | None = None, progress: bool = True,
+                 frames_every: float = 0.0, vtk: bool = False, checkpoint_every: float = 0.0):
+        self.scene, self.out = scene, Path(out)
+        self.progress_on = progress
+        self.frames_every, self.vtk, self.checkpoint_every = frames_every, vtk, checkpoint_every
+        values = scene.values
+        backend.init(arch=arch, precision=values["precision"], threads=values["threads"] or None)
+        from .stepper import Solver
+
+        self.solver = Solver(scene)
+        if scene.physics.sigma > 0:
+            from .surface_tension import SurfaceTension
+
+            self.solver.surface_tension = SurfaceTension(self.solver)
+        self.t, self.step, self.dt = 0.0, 0, 0.0
+        self.next = {"series": 0.0, "snap": 0.0, "frame": 0.0, "checkpoint": checkpoint_every}
+        self.written = {"series": None, "snap": None}
+        self.warned = {"left_domain": 0, "cg_cap": 0}
+        self.cg_streak = 0
+        self.frames = 0
+        self.wall_before = 0.0  # wall time of earlier segments of a resumed run
+
+    # -- setup --------------------------------------------------------------
+    def start(self, force: bool) -> None:
+        prepare_out_dir(self.out, force)
+        self._open_writers(resume=False)
+        self.solver.initialise()
+        self._write_manifest("running")
+
+    def resume(self) -> None:
+        ck = self.out / "checkpoint" / "state.npz"
+        if not ck.exists():
+            raise FileNotFoundError(f"no checkpoint to resume from: {ck}")
+        with np.load(ck, allow_pickle=False) as z:
+            data = {k: z[k] for k in z.files}
+        if data["pos"].shape[0] != self.solver.state.n:
+            raise ValueError("the checkpoint does not match this scene (particle count differs); "
+                             "resume with the same scene, preset and parameters")
+        self.solver.state.load(data)
+        self.solver.nl.restore(data)
+        self.t, self.step, self.dt = float(data["t"]), int(data["step"]), float(data["dt"])
+        self.solver.last.cg_iterations = int(data["cg_iterations"])
+        self.solver.last.cg_residual = float(data["cg_residual"])
+        for k in self.next:
+            self.next[k] = float(data["next_" + k])
+        self.frames = int(data["frames"])
+        self.wall_before = float(data["wall_s"])
+        self._open_writers(resume=True)
+        self._write_manifest("running")
+
+    def _open_writers(self, resume: bool) -> None:
+        self.series = SeriesWriter(self.out / "series.csv")
+        self.snaps = SnapshotWriter(self.out / "snapshots", self.scene.numerics.l0)
+        self.pvd = None
+        if self.vtk:
+            from .outputs.vtk import PvdWriter
+
+            self.pvd = PvdWriter(self.out / "vtk" / "run.pvd", resume=resume)
+        if resume:
+            # outputs written after the checkpoint are recomputed identically: drop them
+            self.series.load_existing(keep_until=self.t)
+            snaps = list_snapshots(self.out)
+            for f in snaps:
+                if float(load_snapshot(f)["t"]) > self.t + 1e-12:
+                    f.unlink()
+            self.snaps.index = len(list_snapshots(self.out))
+            self.written = {"series": self.t, "snap": self.t}
+
+    def _write_manifest(self, status: str, reason: str = "") -> None:
+        import taichi as ti
+
+        sc = self.scene
+        wall = self.wall_before + (time.monotonic() - self.wall0 if hasattr(self, "wall0") else 0.0)
+        man = {
+            "scene": sc.name, "status": status, "reason": reason,
+            "params": sc.values, "info": sc.info, "counts": sc.particles.counts(),
+            "domain": [[sc.domain.x0, sc.domain.y0], [sc.domain.x1, sc.domain.y1]],
+            "versions": {"tmps": __version__, "taichi": ".".join(map(str, ti.__version__)),
+                         "numpy": np.__version__, "python": sys.version.split()[0]},
+            "backend": vars(backend.current()), "constants": vars(self.solver.k),
+            "steps": self.step, "t": self.t, "wall_s": wall,
+            "stage_seconds": dict(self.solver.timer.total), "neighbour_builds": self.solver.nl.builds,
+            "frames": self.frames, "warnings": dict(self.warned),
+        }
+        atomic_write_json(self.out / "manifest.json", man)
+
+    # -- outputs ------------------------------------------------------------
+    def _due(self, what: str, every: float) -> bool:
+        if self.t >= self.next[what] - 1e-12:
+            while self.next[what] <= self.t + 1e-12:
+                self.next[what] += every if every > 0 else math.inf
+            return True
+        return False
+
+    def record(self, final: bool = False) -> None:
+        sc, solver = self.scene, self.solver
         host = None
-        if t >= next_series - 1e-12 or (final and written["series"] != t):
-            written["series"] = t
+        if self._due("series", sc.series_every) or (final and self.written["series"] != self.t):
+            self.written["series"] = self.t
             host = solver.state.host()
-            row = {"t": t, "step": step, "dt": dt, "cg_iterations": solver.last.cg_iterations,
+            row = {"t": self.t, "step": self.step, "dt": self.dt, "cg_iterations": solver.last.cg_iterations,
                    "cg_residual": solver.last.cg_residual, "max_speed": solver.max_speed()}
-            if scene.observables is not None:
-                row.update(scene.observables(host))
-            series.add(row)
-            while next_series <= t + 1e-12:
-                next_series += scene.series_every if scene.series_every > 0 else math.inf
-        if t >= next_snap - 1e-12 or (final and written["snap"] != t):
-            written["snap"] = t
-            snaps.write(t, step, host if host is not None else solver.state.host())
-            while next_snap <= t + 1e-12:
-                next_snap += scene.snapshot_every if scene.snapshot_every > 0 else math.inf
+            if sc.observables is not None:
+                row.update(sc.observables(host))
+            self.series.add(row)
+        if self._due("snap", sc.snapshot_every) or (final and self.written["snap"] != self.t):
+            self.written["snap"] = self.t
+            host = host if host is not None else solver.state.host()
+            self.snaps.write(self.t, self.step, host)
+            if self.pvd is not None:
+                from .outputs.vtk import write_vtu
 
-    try:
-        record()
-        fixed = scene.numerics.dt != "auto"
-        n_fixed = int(round(scene.t_end / float(scene.numerics.dt))) if fixed else 0
-        while (step < n_fixed) if fixed else (t < scene.t_end * (1 - 1e-12)):
-            dt = choose_dt(scene, solver.max_speed())
-            if not fixed:
-                dt = min(dt, scene.t_end - t)
-            solver.step(dt)
-            step += 1
-            t = step * dt if fixed else t + dt
-            bad = solver.count_nonfinite()
-            if bad:
-                raise SimulationError(
-                    f"{bad} particles have NaN or infinite values at step {step}, t = {t:.6f} s; "
-                    "the run went unstable: reduce dt (or use --dt auto with a smaller courant)")
-            record()
-            prog.show(t, step)
-    except KeyboardInterrupt:
-        status, reason = "failed", f"interrupted by the user at step {step}, t = {t:.6f} s"
-    except SimulationError as e:
-        status, reason = "failed", str(e)
-    except Exception as e:  # keep outputs, record the reason, then re-raise
-        status, reason = "failed", f"{type(e).__name__}: {e}"
-        _finish(out, manifest, series, snaps, solver, t, step, dt, wall0, status, reason, record)
-        raise
-    _finish(out, manifest, series, snaps, solver, t, step, dt, wall0, status, reason, record)
-    prog.show(t, step, final=True)
+                vtu = self.out / "vtk" / f"snap_{self.snaps.index - 1:06d}.vtu"
+                write_vtu(vtu, host["pos"], host["vel"], host["p"], host["n"], host["kind"], host["surface"],
+                          t=self.t)
+                self.pvd.add(self.t, vtu)
+        if self.frames_every > 0 and self._due("frame", self.frames_every):
+            host = host if host is not None else solver.state.host()
+            self._render(host)
+        if self.checkpoint_every > 0 and self._due("checkpoint", self.checkpoint_every):
+            self.checkpoint()
+
+    def _render(self, host: dict) -> None:
+        from .render import frame_path, render_frame
+
+        with self.solver.timer("output_frames"):
+            d = self.scene.domain
+            snap = dict(host, t=self.t, l0=self.scene.numerics.l0)
+            dom = ((d.x0 - 8 * self.scene.numerics.l0, d.y0 - 8 * self.scene.numerics.l0),
+                   (d.x1 + 8 * self.scene.numerics.l0, d.y1))
+            render_frame(snap, frame_path(self.out / "frames", self.frames, prefix="run_pressure"),
+                         what="pressure", l0=self.scene.numerics.l0, domain=dom)
+            self.frames += 1
+
+    def checkpoint(self) -> None:
+        """Everything needed to continue bit for bit: state, warm start, neighbour list, schedule."""
+        s = self.solver.state
+        host = s.host()
+        data = dict(host, x=s.x.to_numpy(), t=self.t, step=self.step, dt=self.dt,
+                    cg_iterations=self.solver.last.cg_iterations, cg_residual=self.solver.last.cg_residual,
+                    frames=self.frames, wall_s=self.wall_before + time.monotonic() - self.wall0,
+                    **{"next_" + k: v for k, v in self.next.items()}, **self.solver.nl.dump())
+        atomic_savez(self.out / "checkpoint" / "state.npz", compress=False, **data)
+
+    # -- health ---------------------------------------------------------------
+    def check_health(self) -> None:
+        """Stop (SimulationError) or warn; the message names what happened and what to change."""
+        solver, sc, num = self.solver, self.scene, self.scene.numerics
+        where = f"at step {self.step}, t = {self.t:.6f} s"
+        bad = solver.count_nonfinite()
+        if bad:
+            raise SimulationError(f"{bad} particles have NaN or infinite values {where}: the run went unstable; "
+                                  "reduce dt (or use --dt auto with a smaller courant)")
+        left = solver.deactivate_outside()
+        if left:
+            self.warned["left_domain"] += left
+            warnings.warn(f"{left} particles left the domain {where} and were deactivated "
+                          f"({self.warned['left_domain']} so far)", RuntimeWarning, stacklevel=2)
+        u = solver.max_speed()
+        courant = u * self.dt / num.l0
+        if courant > COURANT_FATAL:
+            raise SimulationError(f"Courant number {courant:.2f} (u_max = {u:.3g} m/s, dt = {self.dt:.3g} s) "
+                                  f"exceeds {COURANT_FATAL} {where}: reduce dt (or use --dt auto)")
+        if solver.last.cg_iterations >= num.cg_max_iter and solver.last.cg_residual > num.cg_tol:
+            self.cg_streak += 1
+            self.warned["cg_cap"] += 1
+            if self.cg_streak >= CG_FAIL_STREAK:
+                raise SimulationError(f"the pressure solve hit cg_max_iter = {num.cg_max_iter} without reaching "
+                                      f"cg_tol = {num.cg_tol:g} for {self.cg_streak} steps {where} (residual "
+                                      f"{solver.last.cg_residual:.2e}): raise cg_max_iter or cg_tol, or reduce dt")
+        else:
+            self.cg_streak = 0
+        dens = solver.max_density_ratio()
+        if dens > DENSITY_FATAL:
+            raise SimulationError(f"particles collapsed onto each other (max n*/n0 = {dens:.2f} > {DENSITY_FATAL}) "
+                                  f"{where}: reduce dt, or keep the collision model on")
+
+    # -- the loop -------------------------------------------------------------
+    def loop(self) -> tuple[str, str]:
+        sc = self.scene
+        self.wall0 = time.monotonic()
+        prog = Progress(sc.t_end, self.progress_on)
+        fixed = sc.numerics.dt != "auto"
+        n_fixed = int(round(sc.t_end / float(sc.numerics.dt))) if fixed else 0
+        status, reason = "finished", ""
+        with StopSignals() as stop:
+            try:
+                if self.step == 0:
+                    self.record()
+                while (self.step < n_fixed) if fixed else (self.t < sc.t_end * (1 - 1e-12)):
+                    self.dt = choose_dt(sc, self.solver.max_speed())
+                    if not fixed:
+                        self.dt = min(self.dt, sc.t_end - self.t)
+                    self.solver.step(self.dt)
+                    self.step += 1
+                    self.t = self.step * self.dt if fixed else self.t + self.dt
+                    self.check_health()
+                    self.record()
+                    prog.show(self.t, self.step)
+                    if stop.received:
+                        raise Interrupted(f"stopped by {stop.received}")
+            except KeyboardInterrupt:
+                status, reason = "interrupted", f"stopped by SIGINT at step {self.step}, t = {self.t:.6f} s"
+            except Interrupted as e:
+                status, reason = "interrupted", f"{e} at step {self.step}, t = {self.t:.6f} s"
+            except SimulationError as e:
+                status, reason = "failed", str(e)
+            except Exception as e:  # keep outputs, record the reason, then re-raise
+                self.finish("failed", f"{type(e).__name__}: {e}")
+                raise
+        self.finish(status, reason)
+        prog.show(self.t, self.step, final=True)
+        return status, reason
+
+    def finish(self, status: str, reason: str) -> None:
+        """Final outputs.  An interrupted run writes no extra series row or snapshot
+        (its checkpoint holds the state, and a resumed run then has exactly the
+        outputs of an uninterrupted one); a failed run writes both."""
+        try:
+            if status != "interrupted":
+                self.record(final=True)
+            if status != "finished" or self.checkpoint_every > 0:
+                self.checkpoint()
+        finally:
+            self.series.flush()
+            self._write_manifest(status, reason)
+
+
+def run(scene: Scene, out: str | Path, *, force: bool = False, resume: bool = False, arch: str | None = None,
+        progress: bool = True, frames_every: float = 0.0, vtk: bool = False,
+        checkpoint_every: float = 0.0) -> RunResult:
+    """Simulate ``scene`` to its end time, writing outputs into ``out``."""
+    r = Runner(scene, out, arch=arch, progress=progress, frames_every=frames_every, vtk=vtk,
+               checkpoint_every=checkpoint_every)
+    r.resume() if resume else r.start(force)
+    status, reason = r.loop()
     if status != "finished" and progress:
-        sys.stderr.write(f"run failed: {reason}\n")
-    return RunResult(out=out, status=status, steps=step, t=t, wall_s=time.monotonic() - wall0, reason=reason)
-
-
-def _finish(out, manifest, series, snaps, solver, t, step, dt, wall0, status, reason, record) -> None:
-    try:
-        record(final=True)
-    finally:
-        series.flush()
-        manifest.update(status=status, reason=reason, steps=step, t=t, wall_s=time.monotonic() - wall0,
-                        stage_seconds=dict(solver.timer.total), neighbour_builds=solver.nl.builds)
-        atomic_write_json(out / "manifest.json", manifest)
+        sys.stderr.write(f"run {status}: {reason}\n")
+    return RunResult(out=r.out, status=status, steps=r.step, t=r.t,
+                     wall_s=r.wall_before + time.monotonic() - r.wall0, reason=reason)

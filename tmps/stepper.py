@@ -214,6 +214,16 @@ class Solver:
     def max_speed(self) -> float:
         return float(diagnostics.max_fluid_speed(self.state.vel, self.state.kind))
 
+    def max_density_ratio(self) -> float:
+        """max n*/n0 over fluid particles (clustering indicator)."""
+        return float(diagnostics.max_fluid_density(self.state.nd, self.state.kind)) / self.k.n0_pnd
+
+    def deactivate_outside(self) -> int:
+        """Make fluid particles outside the scene's domain ghosts; returns how many."""
+        d = self.scene.domain
+        return int(diagnostics.deactivate_outside(self.state.pos, self.state.kind, ti.math.vec2(d.x0, d.y0),
+                                                  ti.math.vec2(d.x1, d.y1)))
+
     def count_nonfinite(self) -> int:
         s = self.state
         return int(diagnostics.count_nonfinite(s.pos, s.vel, s.p, s.kind))

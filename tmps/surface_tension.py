@@ -26,6 +26,11 @@ from .kernels import surface_tension as kst
 ROUND_OFF = 1.0e-6
 
 
+import os
+R_CONE = float(os.environ.get("R_CONE", "1.5"))
+MODE = int(os.environ.get("ST_MODE", "0"))  # l0, reach of the outer-layer scan cone
+
+
 class SurfaceTension:
     """Surface-tension acceleration of fluid surface particles (SI units).
 
@@ -46,16 +51,21 @@ class SurfaceTension:
         self.sigma = float(phys.sigma)  # N/m
         self.r_st = float(phys.re_st * num.l0)  # m, partner search radius
         self.mass = float(phys.rho * geometry.cell_area(num.lattice, num.l0))  # kg/m, per unit depth
+        self.re_n = float(solver.k.re_pnd)  # m, radius of the outward-normal estimate
+        self.r_cone = float(R_CONE * num.l0)  # m
+        self.wk = solver.wk
         n = solver.state.n
         self.acc = ti.Vector.field(2, backend.real(), n)
         self.partners = ti.field(ti.i32, n)
+        self.outer = ti.field(ti.i32, n)
 
     def add_acceleration(self, solver) -> None:
         """solver.state.acc += a_i (m/s^2) for fluid particles flagged at the surface (eqs. 8-14)."""
         s, nl = solver.state, solver.nl
-        kst.surface_tension_acceleration(s.pos, s.kind, s.surface, nl.start, nl.nbr,
+        kst.outer_layer(s.pos, s.kind, s.surface, nl.start, nl.nbr, self.re_n, self.wk, self.r_cone, self.outer)
+        kst.surface_tension_acceleration(s.pos, s.kind, self.outer, nl.start, nl.nbr,
                                          self.r_st * (1.0 + ROUND_OFF), self.sigma, 1.0 / self.mass,
-                                         s.acc, self.acc, self.partners)
+                                         s.acc, self.acc, self.partners, MODE)
 
     def partner_fraction(self) -> float:
         """Fraction (0..1) of the fluid surface particles of the last call that found >= 2 partners."""
@@ -65,4 +75,5 @@ class SurfaceTension:
 
     def host(self) -> dict[str, np.ndarray]:
         """numpy copies: ``acc`` (N, 2) m/s^2 and ``partners`` (N,) of the last call."""
-        return {"acc": self.acc.to_numpy().astype(np.float64), "partners": self.partners.to_numpy()}
+        return {"acc": self.acc.to_numpy().astype(np.float64), "partners": self.partners.to_numpy(),
+                "outer": self.outer.to_numpy().astype(bool)}

@@ -29,3 +29,26 @@ def count_nonfinite(pos: ti.template(), vel: ti.template(), p: ti.template(), ki
             bad = ti.math.isnan(s) or ti.math.isinf(s)
             n += ti.cast(bad, ti.i32)
     return n
+
+
+@ti.kernel
+def max_fluid_density(nd: ti.template(), kind: ti.template()) -> float:
+    """max n*_i over fluid particles."""
+    m = 0.0
+    for i in nd:
+        if kind[i] == FLUID:
+            ti.atomic_max(m, nd[i])
+    return m
+
+
+@ti.kernel
+def deactivate_outside(pos: ti.template(), kind: ti.template(), lo: ti.math.vec2, hi: ti.math.vec2) -> ti.i32:
+    """Fluid particles outside the box [lo, hi] (m) become ghosts; returns how many (integer count)."""
+    n = 0
+    for i in pos:
+        if kind[i] == FLUID:
+            x = pos[i]
+            if x[0] < lo[0] or x[0] > hi[0] or x[1] < lo[1] or x[1] > hi[1]:
+                kind[i] = GHOST
+                n += 1
+    return n

@@ -175,6 +175,24 @@ class NeighbourList:
             return True
         return False
 
+    def dump(self) -> dict:
+        """The list as arrays (checkpoints): a resumed run continues with the same list, bit for bit."""
+        return {"nl_start": self.start.to_numpy(), "nl_nbr": self.nbr.to_numpy()[: self.total],
+                "nl_pos_ref": self.pos_ref.to_numpy(), "nl_builds": self.builds}
+
+    def restore(self, data: dict) -> None:
+        """Inverse of ``dump``."""
+        self.total = int(data["nl_start"][-1])
+        if self.total > self.capacity:
+            self.capacity = int(self.total * 1.25) + 1
+            self.nbr = ti.field(ti.i32, self.capacity)
+        self.start.from_numpy(data["nl_start"].astype(np.int32))
+        nbr = np.zeros(self.capacity, dtype=np.int32)
+        nbr[: self.total] = data["nl_nbr"]
+        self.nbr.from_numpy(nbr)
+        self.pos_ref.from_numpy(data["nl_pos_ref"].astype(self.pos_ref.to_numpy().dtype))
+        self.builds = int(data["nl_builds"])
+
     def host_lists(self) -> list[np.ndarray]:
         """The lists as numpy arrays (for tests)."""
         start = self.start.to_numpy()

@@ -40,10 +40,10 @@ def atomic_write_json(path, obj) -> None:
     atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False, default=_json_default) + "\n")
 
 
-def atomic_savez(path, **arrays) -> None:
-    """``np.savez_compressed`` to ``path`` atomically."""
+def atomic_savez(path, compress: bool = True, **arrays) -> None:
+    """``np.savez_compressed`` (or ``np.savez``) to ``path`` atomically."""
     buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
+    (np.savez_compressed if compress else np.savez)(buf, **arrays)
     atomic_write_bytes(path, buf.getvalue())
 
 

@@ -42,11 +42,14 @@ class SeriesWriter:
         atomic_write_text(self.path, ",".join(self.columns) + "\n" + "\n".join(self.lines) + "\n")
         self._last_flush = time.monotonic()
 
-    def load_existing(self) -> None:
-        """Continue an existing file (resume): keep its header and rows."""
+    def load_existing(self, keep_until: float = math.inf) -> None:
+        """Continue an existing file (resume): keep its header and the rows with t <= keep_until (s)."""
+        if not self.path.exists():
+            return
         text = self.path.read_text().splitlines()
         self.columns = text[0].split(",")
-        self.lines = [line for line in text[1:] if line]
+        t_col = self.columns.index("t")
+        self.lines = [line for line in text[1:] if line and float(line.split(",")[t_col]) <= keep_until + 1e-12]
 
 
 def _fmt(v) -> str:
