@@ -310,9 +310,10 @@ class Runner:
                                   "reduce dt (or use --dt auto with a smaller courant)")
         left = solver.deactivate_outside()
         if left:
+            if self.warned["left_domain"] == 0:
+                warnings.warn(f"{left} particles left the domain {where} and were deactivated; later departures "
+                              "are only counted (manifest: warnings.left_domain)", RuntimeWarning, stacklevel=2)
             self.warned["left_domain"] += left
-            warnings.warn(f"{left} particles left the domain {where} and were deactivated "
-                          f"({self.warned['left_domain']} so far)", RuntimeWarning, stacklevel=2)
         u = solver.max_speed()
         courant = u * self.dt / num.l0
         if courant > COURANT_FATAL:

@@ -219,10 +219,11 @@ class Solver:
         return float(diagnostics.max_fluid_density(self.state.nd, self.state.kind)) / self.k.n0_pnd
 
     def deactivate_outside(self) -> int:
-        """Make fluid particles outside the scene's domain ghosts; returns how many."""
-        d = self.scene.domain
-        return int(diagnostics.deactivate_outside(self.state.pos, self.state.kind, ti.math.vec2(d.x0, d.y0),
-                                                  ti.math.vec2(d.x1, d.y1)))
+        """Make fluid particles whose centre is more than l0/2 outside the scene's
+        domain ghosts (their disc no longer touches it); returns how many."""
+        d, h = self.scene.domain, 0.5 * self.num.l0
+        return int(diagnostics.deactivate_outside(self.state.pos, self.state.kind, ti.math.vec2(d.x0 - h, d.y0 - h),
+                                                  ti.math.vec2(d.x1 + h, d.y1 + h)))
 
     def count_nonfinite(self) -> int:
         s = self.state

@@ -1,0 +1,136 @@
+"""Stability at the extremes: each run either stays stable or stops with the
+documented error, keeping its outputs (issue: stability at the extremes)."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from tmps import geometry as geo
+from tmps.outputs.series import read_series
+from tmps.outputs.snapshots import list_snapshots, load_snapshot
+from tmps.params import COMMON, resolve
+from tmps.runner import run
+from tmps.scene import GeometryError, layout_for, load_scene, make_scene
+from types import SimpleNamespace
+
+
+def manifest(out):
+    return json.loads((out / "manifest.json").read_text())
+
+
+def fluid_inside(snap, x0, x1, y0, l0=0.0):
+    """Every fluid disc (centre within l0/2 of the faces) is inside the walls x0, x1 and floor y0."""
+    f = snap["pos"][snap["kind"] == geo.FLUID]
+    h = 0.5 * l0
+    return bool(np.all(f[:, 0] > x0 - h) and np.all(f[:, 0] < x1 + h) and np.all(f[:, 1] > y0 - h))
+
+
+def test_fixed_dt_far_above_cfl_stops_with_a_clear_error_and_keeps_outputs(scenes_dir, tmp_path):
+    scene = load_scene(scenes_dir / "hydrostatic.py", overrides={"l0": 4e-3, "dt": 0.05, "t_end": 2.0})
+    res = run(scene, tmp_path, progress=False)
+    assert res.status == "failed"
+    m = manifest(tmp_path)
+    assert m["status"] == "failed" and "dt" in m["reason"]
+    assert ("Courant" in m["reason"]) or ("NaN" in m["reason"]) or ("collapsed" in m["reason"])
+    assert len(read_series(tmp_path / "series.csv")["t"]) >= 2  # flushed, incl. the failing step
+    last = load_snapshot(list_snapshots(tmp_path)[-1])
+    assert float(last["t"]) == pytest.approx(m["t"])  # final snapshot at the failure
+    assert (tmp_path / "checkpoint" / "state.npz").exists()
+
+
+def test_adaptive_dt_at_courant_limit_through_first_rise_is_stable(scenes_dir, tmp_path):
+    """Courant number 1 (the parameter's upper bound) through the pipe's first rise (0.25 s)."""
+    scene = load_scene(scenes_dir / "pipe_in_tank.py",
+                       overrides={"l0": 2e-3, "courant": 1.0, "t_end": 0.25, "snapshot_every": 0.25})
+    res = run(scene, tmp_path, progress=False)
+    assert res.status == "finished", res.reason
+    s = read_series(tmp_path / "series.csv")
+    assert s["column_length"].max() > scene.info["column_length_eq"]  # it did rise past the tank level
+    assert manifest(tmp_path)["warnings"]["left_domain"] == 0
+
+
+def test_zero_viscosity_still_tank_is_stable(scenes_dir, tmp_path):
+    scene = load_scene(scenes_dir / "hydrostatic.py", overrides={"l0": 4e-3, "nu": 0.0, "t_end": 0.5})
+    res = run(scene, tmp_path, progress=False)
+    assert res.status == "finished", res.reason
+    s = read_series(tmp_path / "series.csv")
+    assert s["max_speed"][s["t"] > 0.2].max() < 0.01 * math.sqrt(9.81 * 0.07)
+
+
+def test_very_fine_l0_in_a_tiny_tank_runs(scenes_dir, tmp_path):
+    """l0 = 0.1 mm in a 5 mm x 3 mm tank: 1,500 fluid particles, dt ~ 2e-5 s."""
+    scene = load_scene(scenes_dir / "hydrostatic.py",
+                       overrides={"l0": 1e-4, "width": 5e-3, "depth": 3e-3, "t_end": 2e-3})
+    res = run(scene, tmp_path, progress=False)
+    assert res.status == "finished", res.reason
+    assert fluid_inside(load_snapshot(list_snapshots(tmp_path)[-1]), 0.0, 5e-3, 0.0)
+
+
+def test_two_or_three_particles_across_the_pipe_are_refused(scenes_dir):
+    for across in (2, 3):
+        with pytest.raises(GeometryError, match="particles across the pipe"):
+            load_scene(scenes_dir / "pipe_in_tank.py",
+                       overrides={"l0": 2e-3, "pipe_width": across * 2e-3})
+
+
+def test_pipe_wall_thinner_than_interaction_radius_is_refused(scenes_dir):
+    with pytest.raises(GeometryError, match="thinner than the largest interaction radius"):
+        load_scene(scenes_dir / "pipe_in_tank.py", overrides={"l0": 2e-3, "pipe_wall": 3e-3})
+
+
+def falling_drop_scene(speed):
+    """A 20 mm disc of water 10 mm above the floor of a 60 mm tank, thrown down at ``speed`` m/s."""
+    vals = resolve(COMMON, {"l0": 2e-3, "t_end": 0.06, "snapshot_every": 0.01})
+    p = SimpleNamespace(**vals)
+    lay = layout_for(p)
+    inner = geo.tank(lay, 0.06, 0.06, (lay.wall_depth + lay.dummy_depth + 1) * p.l0)
+    lay.fluid.append(geo.Ellipse(0.03, 0.02, 0.01, 0.01))
+    parts = lay.build()
+    parts.vel[parts.kind == geo.FLUID] = (0.0, -speed)
+    return make_scene("falling_drop", vals, parts, geo.Box(0.0, 0.0, 0.06, 0.12), u_ref=speed)
+
+
+def test_drop_hitting_the_floor_at_high_speed_does_not_pass_through(tmp_path):
+    """5 m/s onto the floor: the splash may leave over the walls' top (y = 60 mm),
+    never through a wall or the floor."""
+    scene = falling_drop_scene(speed=5.0)
+    res = run(scene, tmp_path, progress=False)
+    assert res.status == "finished", res.reason
+    for f in list_snapshots(tmp_path):
+        z = load_snapshot(f)
+        assert fluid_inside(z, 0.0, 0.06, 0.0, l0=2e-3)
+        ghosts = z["pos"][z["kind"] == 3]
+        assert np.all(ghosts[:, 1] > 0.06)  # departures went over the top
+
+
+def test_dam_break_hitting_the_corner_does_not_pass_through(scenes_dir, tmp_path):
+    scene = load_scene(scenes_dir / "dam_break.py", overrides={"l0": 4e-3, "t_end": 0.35, "snapshot_every": 0.05})
+    res = run(scene, tmp_path, progress=False)
+    assert res.status == "finished", res.reason
+    assert manifest(tmp_path)["warnings"]["left_domain"] == 0
+    L = scene.values["tank_length"]
+    for f in list_snapshots(tmp_path):
+        assert fluid_inside(load_snapshot(f), 0.0, L, 0.0, l0=4e-3)
+    assert read_series(tmp_path / "series.csv")["surge_front"].max() > 0.98 * L  # it did reach the corner
+
+
+def test_still_tank_for_5_s_neither_gains_energy_nor_leaks(scenes_dir, tmp_path):
+    scene = load_scene(scenes_dir / "hydrostatic.py", overrides={"l0": 4e-3, "t_end": 5.0, "snapshot_every": 1.0})
+    res = run(scene, tmp_path, progress=False)
+    assert res.status == "finished", res.reason
+    rho, g = scene.values["rho"], scene.values["g"]
+    area = geo.cell_area(scene.values["lattice"], scene.values["l0"])
+    energies = []
+    for f in list_snapshots(tmp_path):
+        z = load_snapshot(f)
+        fl = z["kind"] == geo.FLUID
+        energies.append(0.5 * rho * area * np.sum(z["vel"][fl] ** 2) + rho * g * area * np.sum(z["pos"][fl, 1]))
+        assert fluid_inside(z, 0.0, scene.values["width"], 0.0)
+        assert fl.sum() == scene.particles.counts()["fluid"]
+    energies = np.array(energies)
+    # no net energy input: the settling lattice releases potential energy, and
+    # the surface jitter that follows (kinetic energy ~1e-3 J/m, see README)
+    # never brings the total back to its initial value
+    assert np.all(energies[1:] < energies[0])
