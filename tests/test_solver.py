@@ -1,6 +1,7 @@
 """The pressure equation and its conjugate-gradient solve."""
 
 import numpy as np
+import pytest
 import scipy.sparse.linalg as spla
 from helpers import scene_from_particles
 
@@ -47,8 +48,12 @@ def test_pressure_matrix_is_symmetric():
     assert asym <= 1e-12 * abs(A).max()
 
 
-def test_cg_matches_spsolve_to_1e8():
-    solver = stepped_solver(small_tank(cg_tol=1e-12))
+PRECONDS = pytest.mark.parametrize("precond", ["jacobi", "ssor"])
+
+
+@PRECONDS
+def test_cg_matches_spsolve_to_1e8(precond):
+    solver = stepped_solver(small_tank(cg_tol=1e-12, precond=precond))
     A, b, unk = unknown_system(solver)
     x_ref = spla.spsolve(A, b)
     x = solver.state.x.to_numpy()[unk]
@@ -56,8 +61,9 @@ def test_cg_matches_spsolve_to_1e8():
     assert solver.last.cg_residual <= 1e-11
 
 
-def test_cg_reports_iterations_and_true_residual():
-    solver = stepped_solver(small_tank(cg_tol=1e-6))
+@PRECONDS
+def test_cg_reports_iterations_and_true_residual(precond):
+    solver = stepped_solver(small_tank(cg_tol=1e-6, precond=precond))
     A, b, unk = unknown_system(solver)
     x = solver.state.x.to_numpy()[unk]
     true_res = np.linalg.norm(b - A @ x) / np.linalg.norm(b)
@@ -66,10 +72,20 @@ def test_cg_reports_iterations_and_true_residual():
     assert true_res <= 1e-6 * 1.01
 
 
-def test_cg_stops_at_iteration_cap():
-    solver = stepped_solver(small_tank(cg_tol=1e-14, cg_max_iter=5), steps=1)
+@PRECONDS
+def test_cg_stops_at_iteration_cap(precond):
+    solver = stepped_solver(small_tank(cg_tol=1e-14, cg_max_iter=5, precond=precond), steps=1)
     assert solver.last.cg_iterations == 5
     assert solver.last.cg_residual > 1e-14
+
+
+@PRECONDS
+def test_ssor_and_jacobi_reach_the_same_solution(precond):
+    """Both preconditioners solve the same system to the same x within the tolerance."""
+    ref = stepped_solver(small_tank(cg_tol=1e-12, precond="jacobi"), steps=1)
+    other = stepped_solver(small_tank(cg_tol=1e-12, precond=precond), steps=1)
+    x_ref, x = ref.state.x.to_numpy(), other.state.x.to_numpy()
+    assert np.linalg.norm(x - x_ref) <= 1e-9 * np.linalg.norm(x_ref)
 
 
 def test_fluid_without_free_surface_neither_fails_nor_hangs():

@@ -136,6 +136,9 @@ COMMON: dict[str, Param] = {
     "collision_distance": Param(0.5, "l0", "collision model distance", (0.0, 1.0)),
     "restitution": Param(0.2, "", "collision model coefficient of restitution", (0.0, 1.0)),
     "cg_tol": Param(1.0e-6, "", "CG relative residual tolerance ||b - Ax|| / ||b||", (1.0e-14, 0.1)),
+    "precond": Param("ssor", "", "CG preconditioner: ssor (symmetric SOR, Eisenstat's trick; measured 1.6x "
+                     "faster per solve than jacobi at 11k particles) or jacobi (diagonal)", choices=("ssor", "jacobi")),
+    "omega": Param(1.4, "", "SSOR relaxation factor", (0.1, 1.99)),
     "cg_max_iter": Param(2000, "", "CG iteration cap", (1, 100000)),
     "skin": Param(0.3, "l0", "Verlet skin of the neighbour list", (0.0, 2.0)),
     # -- outputs (simulated-time cadence)
@@ -239,6 +242,8 @@ class Numerics:
     collision_distance: float
     restitution: float
     cg_tol: float
+    precond: str
+    omega: float
     cg_max_iter: int
     skin: float
     dt: float | str

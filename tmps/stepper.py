@@ -63,7 +63,7 @@ class Constants:
 class StepInfo:
     cg_iterations: int = 0
     cg_residual: float = 0.0
-    unknowns: int = 0
+    cg_initial: float = 0.0  # ||b - A x0|| / ||b|| of the warm start
 
 
 class StageTimer:
@@ -105,8 +105,9 @@ class Solver:
         # pressure equation storage (f64 always)
         self.b = ti.field(ti.f64, n)
         self.diag = ti.field(ti.f64, n)
-        self.cg = [ti.field(ti.f64, n) for _ in range(4)]  # r, z, d, q
+        self.cg = [ti.field(ti.f64, n) for _ in range(6)]  # r, z, d, q, and xh, t for SSOR
         self.a_len = ti.field(ti.i32, n)  # off-diagonals of row i, stored in its neighbour-list slots
+        self.a_lo = ti.field(ti.i32, n)  # ... of which the first a_lo[i] have j < i
         self._alloc_matrix()
         self.info = ti.field(ti.f64, 4)
         self.surface_tension = surface_tension  # None: the stage does not exist
@@ -159,17 +160,21 @@ class Solver:
         if self.a_capacity != nl.capacity:  # the neighbour list grew
             self._alloc_matrix()
         pressure.fill_matrix(s.pos, s.kind, s.surface, nl.start, nl.nbr, k.re_lap, self.wk, k.c_lap,
-                             num.compressibility * rho / dt**2, self.a_len, self.a_col, self.a_val, self.diag)
+                             num.compressibility * rho / dt**2, self.a_lo, self.a_len, self.a_col, self.a_val,
+                             self.diag)
         pressure.mask_unknowns(s.kind, s.surface, s.x)
 
     def solve_pressure(self) -> None:
         s, num = self.state, self.num
-        r, z, d, q = self.cg
-        linsolve.pcg_jacobi(self.nl.start, self.a_len, self.a_col, self.a_val, self.diag, self.b, s.x, r, z, d, q,
-                            num.cg_tol, num.cg_max_iter, self.info)
+        r, z, d, q, xh, t = self.cg
+        A = (self.nl.start, self.a_lo, self.a_len, self.a_col, self.a_val, self.diag)
+        if num.precond == "ssor":
+            linsolve.pcg_ssor(*A, self.b, s.x, xh, r, z, d, q, t, num.cg_tol, num.cg_max_iter, num.omega, self.info)
+        else:
+            linsolve.pcg_jacobi(*A[:1], *A[2:], self.b, s.x, r, z, d, q, num.cg_tol, num.cg_max_iter, self.info)
         pressure.store_pressure(s.x, s.kind, int(num.clamp_negative), s.p)
         info = self.info.to_numpy()
-        self.last = StepInfo(cg_iterations=int(info[0]), cg_residual=float(info[1]))
+        self.last = StepInfo(cg_iterations=int(info[0]), cg_residual=float(info[1]), cg_initial=float(info[3]))
 
     def correct(self, dt: float) -> None:
         s, nl, k = self.state, self.nl, self.k

@@ -7,9 +7,17 @@ CG iteration's arithmetic at small N (TAICHI.md), and serial dot products are
 deterministic.
 
 Preconditioners
-    jacobi  M = diag(A)                                (baseline)
-Convergence test: ||r_k|| <= tol ||b|| on the recursive residual; the true
-residual ||b - A x|| / ||b|| is then computed and reported.
+    jacobi  ``pcg_jacobi``: M = D = diag(A) (baseline).
+    ssor    ``pcg_ssor``: M = (D/w + L) (D/w)^-1 (D/w + U), symmetric SOR with
+            relaxation w = ``omega`` in particle order, applied with
+            Eisenstat's trick (Eisenstat 1981, SIAM J. Sci. Stat. Comput. 2, 1;
+            Saad, Iterative Methods for Sparse Linear Systems, 9.2.2): CG runs
+            on A^ = (D/w + L)^-1 A (D/w + U)^-1, whose product costs one
+            backward and one forward sweep over half the entries each, i.e.
+            about one matrix-vector product per iteration.
+Convergence: ||b - A x|| <= tol ||b|| on the true residual, which is computed
+at the end and reported (the SSOR solver iterates on the transformed residual
+and tightens its internal target until the true residual meets ``tol``).
 """
 
 import taichi as ti
@@ -27,10 +35,11 @@ def matvec(a_start, a_len, a_col, a_val, diag, v, out, n: ti.i32):
 
 @ti.kernel
 def pcg_jacobi(a_start: ti.template(), a_len: ti.template(), a_col: ti.template(), a_val: ti.template(),
-               diag: ti.template(),
-               b: ti.template(), x: ti.template(), r: ti.template(), z: ti.template(), d: ti.template(),
-               q: ti.template(), tol: ti.f64, max_iter: ti.i32, info: ti.template()):
-    """Solve A x = b from the initial x; info = [iterations, true relative residual, ||b||]."""
+               diag: ti.template(), b: ti.template(), x: ti.template(), r: ti.template(), z: ti.template(),
+               d: ti.template(), q: ti.template(), tol: ti.f64, max_iter: ti.i32, info: ti.template()):
+    """Jacobi-preconditioned CG: solve A x = b from the initial x.
+
+    info = [iterations, true relative residual, ||b||, initial relative residual]."""
     ti.loop_config(serialize=True)
     for _ in range(1):
         n = b.shape[0]
@@ -43,10 +52,12 @@ def pcg_jacobi(a_start: ti.template(), a_len: ti.template(), a_col: ti.template(
         rr = 0.0
         for i in range(n):
             r[i] = b[i] - q[i]
+            rr += r[i] * r[i]
+        for i in range(n):
             z[i] = r[i] / diag[i]
             d[i] = z[i]
             rz += r[i] * z[i]
-            rr += r[i] * r[i]
+        info[3] = ti.sqrt(rr) / b_norm if b_norm > 0.0 else 0.0
         it = 0
         if b_norm == 0.0:
             for i in range(n):
@@ -65,8 +76,8 @@ def pcg_jacobi(a_start: ti.template(), a_len: ti.template(), a_col: ti.template(
             for i in range(n):
                 x[i] += alpha * d[i]
                 r[i] -= alpha * q[i]
-                z[i] = r[i] / diag[i]
                 rr += r[i] * r[i]
+                z[i] = r[i] / diag[i]
                 rz_new += r[i] * z[i]
             beta = rz_new / rz
             rz = rz_new
@@ -81,4 +92,118 @@ def pcg_jacobi(a_start: ti.template(), a_len: ti.template(), a_col: ti.template(
             tr += e * e
         info[0] = ti.cast(it, ti.f64)
         info[1] = ti.sqrt(tr) / b_norm if b_norm > 0.0 else 0.0
+        info[2] = b_norm
+
+
+@ti.func
+def upper_solve(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, v, t, n: ti.i32):
+    """t = (D/w + U)^-1 v (backward sweep over the entries with j > i)."""
+    for m in range(n):
+        i = n - 1 - m
+        s = v[i]
+        for k in range(a_start[i] + a_lo[i], a_start[i] + a_len[i]):
+            s -= a_val[k] * t[a_col[k]]
+        t[i] = s / (diag[i] * inv_omega)
+
+
+@ti.func
+def eisenstat_product(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, v, t, q, n: ti.i32):
+    """q = A^ v = t + (D/w + L)^-1 (v + (D - 2 D/w) t),  t = (D/w + U)^-1 v."""
+    upper_solve(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, v, t, n)
+    for i in range(n):  # forward sweep; q holds the (D/w + L)^-1 part until the last loop
+        s = v[i] + diag[i] * (1.0 - 2.0 * inv_omega) * t[i]
+        for k in range(a_start[i], a_start[i] + a_lo[i]):
+            s -= a_val[k] * q[a_col[k]]
+        q[i] = s / (diag[i] * inv_omega)
+    for i in range(n):
+        q[i] += t[i]
+
+
+@ti.kernel
+def pcg_ssor(a_start: ti.template(), a_lo: ti.template(), a_len: ti.template(), a_col: ti.template(),
+             a_val: ti.template(), diag: ti.template(), b: ti.template(), x: ti.template(), xh: ti.template(),
+             r: ti.template(), z: ti.template(), d: ti.template(), q: ti.template(), t: ti.template(),
+             tol: ti.f64, max_iter: ti.i32, omega: ti.f64, info: ti.template()):
+    """SSOR-preconditioned CG (Eisenstat's trick): solve A x = b from the initial x.
+
+    info = [iterations, true relative residual, ||b||, initial relative residual]."""
+    ti.loop_config(serialize=True)
+    for _ in range(1):
+        n = b.shape[0]
+        inv_omega = 1.0 / omega
+        bb = 0.0
+        for i in range(n):
+            bb += b[i] * b[i]
+        b_norm = ti.sqrt(bb)
+        # initial true residual, for the report
+        matvec(a_start, a_len, a_col, a_val, diag, x, q, n)
+        rr0 = 0.0
+        for i in range(n):
+            rr0 += (b[i] - q[i]) * (b[i] - q[i])
+        info[3] = ti.sqrt(rr0) / b_norm if b_norm > 0.0 else 0.0
+        # xh = (D/w + U) x ;  r = (D/w + L)^-1 b - A^ xh
+        for i in range(n):
+            s = diag[i] * inv_omega * x[i]
+            for k in range(a_start[i] + a_lo[i], a_start[i] + a_len[i]):
+                s += a_val[k] * x[a_col[k]]
+            xh[i] = s
+        for i in range(n):
+            s = b[i]
+            for k in range(a_start[i], a_start[i] + a_lo[i]):
+                s -= a_val[k] * r[a_col[k]]
+            r[i] = s / (diag[i] * inv_omega)
+        bh = 0.0
+        for i in range(n):
+            bh += r[i] * r[i]
+        bh_norm = ti.sqrt(bh)
+        eisenstat_product(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, xh, t, q, n)
+        rr = 0.0
+        rz = 0.0
+        for i in range(n):
+            r[i] -= q[i]
+            z[i] = diag[i] * inv_omega * r[i]
+            d[i] = z[i]
+            rr += r[i] * r[i]
+            rz += r[i] * z[i]
+        it = 0
+        target = tol  # on ||r^|| / ||b^||, tightened until the true residual meets tol
+        true_rel = 0.0
+        while True:
+            while it < max_iter and ti.sqrt(rr) > target * bh_norm and b_norm > 0.0:
+                eisenstat_product(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, d, t, q, n)
+                dq = 0.0
+                for i in range(n):
+                    dq += d[i] * q[i]
+                if dq <= 0.0:
+                    break  # breakdown: A not positive definite on this direction
+                alpha = rz / dq
+                rr = 0.0
+                rz_new = 0.0
+                for i in range(n):
+                    xh[i] += alpha * d[i]
+                    r[i] -= alpha * q[i]
+                    z[i] = diag[i] * inv_omega * r[i]
+                    rr += r[i] * r[i]
+                    rz_new += r[i] * z[i]
+                beta = rz_new / rz
+                rz = rz_new
+                for i in range(n):
+                    d[i] = z[i] + beta * d[i]
+                it += 1
+            # back to x = (D/w + U)^-1 xh and its true residual
+            upper_solve(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, xh, x, n)
+            if b_norm == 0.0:
+                for i in range(n):
+                    x[i] = 0.0
+            matvec(a_start, a_len, a_col, a_val, diag, x, q, n)
+            tr = 0.0
+            for i in range(n):
+                e = b[i] - q[i]
+                tr += e * e
+            true_rel = ti.sqrt(tr) / b_norm if b_norm > 0.0 else 0.0
+            if true_rel <= tol or it >= max_iter or b_norm == 0.0 or ti.sqrt(rr) == 0.0:
+                break
+            target *= ti.max(0.05, 0.5 * tol / true_rel)
+        info[0] = ti.cast(it, ti.f64)
+        info[1] = true_rel
         info[2] = b_norm

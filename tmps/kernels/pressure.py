@@ -74,15 +74,18 @@ def source_term(kind: ti.template(), surface: ti.template(), nd: ti.template(), 
 @ti.kernel
 def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(), start: ti.template(),
                 nbr: ti.template(), re: float, wk: ti.template(), c_lap: ti.f64, diag_extra: ti.f64,
-                a_len: ti.template(), a_col: ti.template(), a_val: ti.template(), diag: ti.template()):
+                a_lo: ti.template(), a_len: ti.template(), a_col: ti.template(), a_val: ti.template(),
+                diag: ti.template()):
     """The off-diagonals of A and its diagonal ``diag``.
 
-    Row i's off-diagonals sit in the slots of its neighbour list,
-    a_col/a_val[start[i] : start[i] + a_len[i]], so no counting pass or
-    prefix sum is needed.  c_lap = 2d/(lambda n0) (1/m^2);
-    diag_extra = alpha rho / dt^2 (1/m^2)."""
+    Row i's off-diagonals sit in the slots of its neighbour list: the a_lo[i]
+    entries with j < i first, then those with j > i, a_len[i] in all, at
+    a_col/a_val[start[i] : start[i] + a_len[i]], so no counting pass or prefix
+    sum is needed and a triangular sweep reads only its half.
+    c_lap = 2d/(lambda n0) (1/m^2); diag_extra = alpha rho / dt^2 (1/m^2)."""
     for i in pos:
-        k_out = start[i]
+        lo = start[i]  # next lower slot, filled upward
+        hi = start[i + 1]  # one past the next upper slot, filled downward
         if is_unknown(kind, surface, i):
             d = diag_extra
             for k in range(start[i], start[i + 1]):
@@ -93,13 +96,24 @@ def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(),
                     if r_ij < re:
                         d += a_ij
                         if is_unknown(kind, surface, j):
-                            a_col[k_out] = j
-                            a_val[k_out] = -a_ij
-                            k_out += 1
+                            if j < i:
+                                a_col[lo] = j
+                                a_val[lo] = -a_ij
+                                lo += 1
+                            else:
+                                hi -= 1
+                                a_col[hi] = j
+                                a_val[hi] = -a_ij
             diag[i] = d
         else:
             diag[i] = 1.0
-        a_len[i] = k_out - start[i]
+        n_lo = lo - start[i]
+        n_up = start[i + 1] - hi
+        for m in range(n_up):  # move the upper entries down to follow the lower ones
+            a_col[lo + m] = a_col[hi + m]
+            a_val[lo + m] = a_val[hi + m]
+        a_lo[i] = n_lo
+        a_len[i] = n_lo + n_up
 
 
 @ti.kernel
