@@ -118,8 +118,12 @@ def main(argv: list[str] | None = None) -> int:
 
     rp = sub.add_parser("render", help="frames, animations, plots and contact sheets from a run folder")
     add_render_arguments(rp)
+    from .bench import add_bench_arguments, bench_command
+
+    bp = sub.add_parser("bench", help="speed against accuracy over a list of settings; solver against scipy")
+    add_bench_arguments(bp)
     args = parser.parse_args(argv)
-    return {"run": cmd_run, "params": cmd_params, "render": render_command}[args.command](args)
+    return {"run": cmd_run, "params": cmd_params, "render": render_command, "bench": bench_command}[args.command](args)
 
 
 if __name__ == "__main__":

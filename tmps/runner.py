@@ -52,6 +52,7 @@ OUTPUT_NAMES = ("manifest.json", "series.csv", "snapshots", "checkpoint", "frame
 COURANT_FATAL = 1.0  # u_max dt / l0 above this: particles jump over neighbours
 DENSITY_FATAL = 3.0  # max n*/n0 above this: particles have collapsed onto each other
 CG_FAIL_STREAK = 20  # consecutive solves at the iteration cap
+TIMED_FROM_STEP = 10  # stage_seconds count the steps after this one
 
 
 def prepare_out_dir(out: Path, force: bool) -> None:
@@ -236,7 +237,8 @@ class Runner:
                          "numpy": np.__version__, "python": sys.version.split()[0]},
             "backend": vars(backend.current()), "constants": vars(self.solver.k),
             "steps": self.step, "t": self.t, "wall_s": wall,
-            "stage_seconds": dict(self.solver.timer.total), "neighbour_builds": self.solver.nl.builds,
+            "stage_seconds": dict(self.solver.timer.total), "timed_from_step": min(self.step, TIMED_FROM_STEP),
+            "neighbour_builds": self.solver.nl.builds,
             "frames": self.frames, "warnings": dict(self.warned),
         }
         atomic_write_json(self.out / "manifest.json", man)
@@ -353,7 +355,10 @@ class Runner:
                     self.step += 1
                     self.t = self.step * self.dt if fixed else self.t + self.dt
                     self.check_health()
-                    self.record()
+                    if self.step == TIMED_FROM_STEP:  # stage timings exclude the JIT compile of the first steps
+                        self.solver.timer.total.clear()
+                    with self.solver.timer("output"):
+                        self.record()
                     prog.show(self.t, self.step)
                     if stop.received:
                         raise Interrupted(f"stopped by {stop.received}")

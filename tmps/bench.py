@@ -1,0 +1,305 @@
+"""``tmps bench``: measure speed against accuracy, and the solver against scipy.
+
+    tmps bench SCENE.py --vary l0=2e-3,1.38e-3 --vary cg_tol=1e-4,1e-8 [--set NAME=VALUE ...]
+               [--reference NAME=VALUE ...] [--t-end S] [--jobs N] [--out DIR]
+    tmps bench SCENE.py --solver [--set ...]    one step's matrix: our CG against scipy (and pyamg)
+
+Each ``--vary`` axis is varied one at a time from the base settings (the
+scene's defaults plus ``--set``).  The reference run is the base with, for
+each varied parameter, its most accurate value (smallest l0, dt, courant and
+cg_tol; f64), unless ``--reference`` says otherwise.  Every run is a separate
+``tmps run`` process (a precision or thread count needs its own ``ti.init``);
+``--jobs 2`` runs two at a time, each single-threaded, which on a 2-core
+machine beats one run on two threads for sweeps (TAICHI.md).
+
+Written to DIR (default renders/bench/<scene>/): ``runs/<label>/`` (each
+run's outputs), ``bench.csv``, ``bench.md`` (the table) and ``bench.png``
+(error against wall time, Pareto front marked).
+
+Errors against the reference:
+    pipe (column_length)    RMS of the column-length difference over the run,
+                            relative to the reference's peak; first-peak height
+                            and time differences
+    hydrostatic             time-averaged pressure RMS error (t >= 0.2 s)
+                            relative to rho g H (against the exact solution)
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from .outputs.series import read_series
+from .params import parse_assignments
+
+ACCURATE = {"l0": min, "dt": min, "courant": min, "cg_tol": min, "dt_max": min}
+STAGES = ("neighbours", "explicit", "surface_tension", "collision", "number_density", "surface", "pressure_build",
+          "pressure_solve", "correction", "output")
+
+
+def add_bench_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scene", help="scene script")
+    p.add_argument("--vary", action="append", default=[], metavar="NAME=V1,V2,...",
+                   help="a parameter and its values, varied one at a time from the base (repeatable)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="base setting (repeatable)")
+    p.add_argument("--reference", action="append", default=[], metavar="NAME=VALUE",
+                   help="override of the reference run (repeatable)")
+    p.add_argument("--t-end", help="simulated time of every run (s)")
+    p.add_argument("--jobs", type=int, default=1, help="runs at a time (each single-threaded when > 1)")
+    p.add_argument("--out", help="bench folder (default renders/bench/<scene>)")
+    p.add_argument("--solver", action="store_true", help="compare one step's pressure solve with scipy/pyamg")
+    p.add_argument("--steps", type=int, default=50, help="--solver: steps before the matrix is taken")
+
+
+def settings(base: dict, vary: dict[str, list[str]], reference: dict) -> list[tuple[str, dict]]:
+    """[(label, overrides)]: the reference, the base, then each axis value."""
+    ref = dict(base)
+    for name, values in vary.items():
+        nums = [float(v) for v in values if _is_number(v)]
+        if name in ACCURATE and nums:
+            ref[name] = repr(ACCURATE[name](nums))
+        elif name == "precision":
+            ref[name] = "f64"
+    ref.update(reference)
+    out = [("reference", ref), ("base", dict(base))]
+    for name, values in vary.items():
+        for v in values:
+            ov = dict(base, **{name: v})
+            if ov != base and ov != ref:
+                out.append((f"{name}={v}", ov))
+    return out
+
+
+def _is_number(v: str) -> bool:
+    try:
+        float(v)
+        return True
+    except ValueError:
+        return False
+
+
+def run_one(scene: str, label: str, overrides: dict, t_end: str | None, out: Path, single_thread: bool) -> dict:
+    """One ``tmps run`` subprocess; returns its manifest, or a failure record."""
+    run_dir = out / "runs" / label.replace("/", "_")
+    ov = dict(overrides)
+    if single_thread:
+        ov.setdefault("threads", "1")
+    args = [sys.executable, "-m", "tmps.cli", "run", scene, "--out", str(run_dir), "--force", "--quiet",
+            "--checkpoint-every", "0", "--snapshot-every", "0"]
+    if t_end:
+        args += ["--t-end", t_end]
+    for k, v in ov.items():
+        args += ["--set", f"{k}={v}"]
+    t0 = time.monotonic()
+    proc = subprocess.run(args, capture_output=True, text=True)
+    man_path = run_dir / "manifest.json"
+    man = json.loads(man_path.read_text()) if man_path.exists() else {"status": "failed", "reason": proc.stderr[-500:]}
+    man["bench_wall_s"] = time.monotonic() - t0
+    man["label"], man["run_dir"] = label, str(run_dir)
+    return man
+
+
+def errors(series: dict, ref: dict, manifest: dict) -> dict:
+    """Errors of a run's series against the reference series (see the module docstring)."""
+    if "column_length" in series:
+        t, L = series["t"], series["column_length"]
+        tr, Lr = ref["t"], ref["column_length"]
+        m = tr <= t[-1] + 1e-12
+        diff = np.interp(tr[m], t, L) - Lr[m]
+        peak_r, peak = int(np.argmax(Lr)), int(np.argmax(L))
+        return {"error": float(np.sqrt(np.mean(diff**2)) / Lr.max()),
+                "peak_m": float(L[peak]), "peak_t": float(t[peak]),
+                "peak_err": float((L[peak] - Lr[peak_r]) / Lr[peak_r]), "peak_t_err": float(t[peak] - tr[peak_r])}
+    if "pressure_rms_error" in series:
+        late = series["t"] >= 0.2
+        rho_g_H = manifest.get("info", {}).get("rho_g_H", np.nan)
+        return {"error": float(np.mean(series["pressure_rms_error"][late]) / rho_g_H)}
+    return {"error": float("nan")}
+
+
+def bench(args) -> int:
+    from .scene import load_module
+
+    mod = load_module(args.scene)
+    out = Path(args.out or Path("renders") / "bench" / mod.NAME)
+    out.mkdir(parents=True, exist_ok=True)
+    base = parse_assignments(args.set)
+    vary = {k: v.split(",") for k, v in parse_assignments(args.vary).items()}
+    runs = settings(base, vary, parse_assignments(args.reference))
+    single = args.jobs > 1
+    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        mans = list(pool.map(lambda lr: run_one(args.scene, lr[0], lr[1], args.t_end, out, single), runs))
+    ref_man = mans[0]
+    if ref_man.get("status") != "finished":
+        print(f"tmps bench: the reference run failed: {ref_man.get('reason')}", file=sys.stderr)
+        return 1
+    ref_series = read_series(Path(ref_man["run_dir"]) / "series.csv")
+    rows = []
+    for (label, ov), man in zip(runs, mans):
+        row = {"setting": label}
+        row.update(_row(man, ref_series))
+        rows.append(row)
+    write_table(rows, out)
+    plot_pareto(rows, out / "bench.png")
+    print((out / "bench.md").read_text())
+    return 0
+
+
+def _row(man: dict, ref_series: dict) -> dict:
+    if man.get("status") != "finished":
+        return {"status": man.get("status", "failed"), "reason": man.get("reason", "")[:120]}
+    series = read_series(Path(man["run_dir"]) / "series.csv")
+    c = man["counts"]
+    steps = max(1, man["steps"] - man.get("timed_from_step", 0))
+    st = man.get("stage_seconds", {})
+    row = {"status": "finished", "fluid": c["fluid"], "wall": c["wall"], "dummy": c["dummy"],
+           "steps": man["steps"], "wall_s": round(man["wall_s"], 2),
+           "ms_per_step": round(1000 * sum(st.values()) / steps, 3),
+           "cg_iterations": round(float(np.mean(series["cg_iterations"][1:])), 1),
+           "l0": man["params"]["l0"], "dt": man["params"]["dt"], "cg_tol": man["params"]["cg_tol"],
+           "precision": man["params"]["precision"], "threads": man["params"]["threads"]}
+    for s in STAGES:
+        row["ms_" + s] = round(1000 * st.get(s, 0.0) / steps, 3)
+    row.update(errors(series, ref_series, man))
+    return row
+
+
+def write_table(rows: list[dict], out: Path) -> None:
+    cols = []
+    for r in rows:
+        cols += [k for k in r if k not in cols]
+    with open(out / "bench.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=cols)
+        w.writeheader()
+        w.writerows(rows)
+    show = ["setting", "fluid", "steps", "wall_s", "ms_per_step", "cg_iterations", "error", "peak_err", "peak_t_err"]
+    show += [c for c in cols if c.startswith("ms_") and c != "ms_per_step" and any(r.get(c) for r in rows)]
+    show = [c for c in show if c in cols]
+    lines = ["| " + " | ".join(show) + " |", "|" + "---|" * len(show)]
+    for r in rows:
+        lines.append("| " + " | ".join(_fmt(r.get(c, "")) for c in show) + " |")
+    (out / "bench.md").write_text("\n".join(lines) + "\n")
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.3g}"
+    return str(v)
+
+
+def pareto_front(points: list[tuple[float, float]]) -> list[int]:
+    """Indices of the points no other point beats in both coordinates (lower is better)."""
+    front = []
+    for i, (a, b) in enumerate(points):
+        if not any((c <= a and d <= b) and (c < a or d < b) for j, (c, d) in enumerate(points) if j != i):
+            front.append(i)
+    return front
+
+
+def plot_pareto(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = [r for r in rows if r.get("status") == "finished" and r["setting"] != "reference"
+          and np.isfinite(r.get("error", np.nan))]
+    if not ok:
+        return
+    pts = [(r["wall_s"], max(r["error"], 1e-12)) for r in ok]
+    front = set(pareto_front(pts))
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for i, (r, (x, y)) in enumerate(zip(ok, pts)):
+        ax.plot(x, y, "o", color="C3" if i in front else "C0")
+        ax.annotate(r["setting"], (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
+    fx = sorted((pts[i] for i in front))
+    ax.plot([p[0] for p in fx], [p[1] for p in fx], "-", color="C3", lw=1, label="Pareto front")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("wall time (s)")
+    ax.set_ylabel("error against the reference")
+    ax.legend()
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def compare_solvers(args) -> int:
+    """Time one step's pressure solve: our CG (jacobi, ssor) against scipy's CG (and pyamg)."""
+    import scipy.sparse.linalg as spla
+
+    from . import backend
+    from .runner import choose_dt
+    from .scene import load_scene
+    from .stepper import Solver
+
+    backend.init(threads=None)
+    scene = load_scene(args.scene, overrides=parse_assignments(args.set))
+    solver = Solver(scene)
+    solver.initialise()
+    for _ in range(args.steps):
+        solver.step(choose_dt(scene, solver.max_speed()))
+    A_full, b_full = solver.matrix_scipy()
+    s = solver.state
+    unk = (s.kind.to_numpy() <= 1) & (s.surface.to_numpy() == 0)
+    A, b = A_full[unk][:, unk].tocsr(), b_full[unk]
+    tol = scene.numerics.cg_tol
+    x_keep = s.x.to_numpy()
+    results = []
+    for precond in ("jacobi", "ssor"):
+        s.x.fill(0.0)
+        object.__setattr__(solver.num, "precond", precond)
+        solver.solve_pressure()  # compile
+        times = []
+        for _ in range(3):
+            s.x.fill(0.0)
+            t0 = time.perf_counter()
+            solver.solve_pressure()
+            times.append(time.perf_counter() - t0)
+        results.append((f"tmps {precond}", min(times), solver.last.cg_iterations, solver.last.cg_residual))
+    s.x.from_numpy(x_keep)
+    d = A.diagonal()
+    M = spla.LinearOperator(A.shape, matvec=lambda v: v / d)
+    for name, Mop in (("scipy cg jacobi", M),):
+        its = [0]
+        times = []
+        for _ in range(3):
+            its[0] = 0
+            t0 = time.perf_counter()
+            x, info = spla.cg(A, b, rtol=tol, maxiter=10000, M=Mop, callback=lambda xk: its.__setitem__(0, its[0] + 1))
+            times.append(time.perf_counter() - t0)
+        results.append((name, min(times), its[0], float(np.linalg.norm(b - A @ x) / np.linalg.norm(b))))
+    try:
+        import pyamg
+
+        t0 = time.perf_counter()
+        ml = pyamg.smoothed_aggregation_solver(A)
+        setup = time.perf_counter() - t0
+        res = []
+        t0 = time.perf_counter()
+        x = ml.solve(b, tol=tol, accel="cg", residuals=res)
+        results.append((f"pyamg sa+cg (setup {setup * 1000:.0f} ms)", time.perf_counter() - t0 + setup, len(res) - 1,
+                        float(np.linalg.norm(b - A @ x) / np.linalg.norm(b))))
+    except ImportError:
+        pass
+    n = A.shape[0]
+    print(f"pressure solve of one step: {n} unknowns, {A.nnz} non-zeros, tol {tol:g}, from x = 0, "
+          f"{os.cpu_count()} cores")
+    print(f"| solver | time (ms) | iterations | ms / iteration | true residual |\n|---|---|---|---|---|")
+    for name, t, it, res in results:
+        print(f"| {name} | {1000 * t:.1f} | {it} | {1000 * t / max(it, 1):.3f} | {res:.1e} |")
+    return 0
+
+
+def bench_command(args) -> int:
+    return compare_solvers(args) if args.solver else bench(args)
