@@ -21,6 +21,8 @@ Observables (series.csv):
                    wider than 2.5 l0, plus l0/2 (splashes ahead do not count)
     column_height  h (m) at the back wall: the connected top of the strip
                    x < 2 l0 plus half a row pitch
+    probes         p_wall_low, p_wall_high (Pa) on the far wall at 0.2a and
+                   0.6a; level_a_half, level_2a (m) water levels at x = a/2, 2a
 """
 
 import math
@@ -75,5 +77,13 @@ def build(p):
         return {"surge_front": front, "column_height": height,
                 "kinetic_energy": obs.kinetic_energy(s, p.rho, geo.cell_area(p.lattice, p.l0))}
 
-    return make_scene(NAME, vars(p), particles, domain, observables=observables,
+    # probes: impact pressure on the far wall, levels at a/2 and at 2a from the back wall
+    L = p.tank_length
+    r_probe = 2.1 * p.l0
+    probes = [obs.PressureProbe("p_wall_low", (L - r_probe / 2, 0.2 * a), r_probe),
+              obs.PressureProbe("p_wall_high", (L - r_probe / 2, 0.6 * a), r_probe),
+              obs.LevelProbe("level_a_half", 0.5 * a, p.l0, 0.0, gap, half_pitch),
+              obs.LevelProbe("level_2a", 2.0 * a, p.l0, 0.0, gap, half_pitch)]
+
+    return make_scene(NAME, vars(p), particles, domain, observables=observables, probes=probes,
                       u_ref=math.sqrt(2 * p.g * hc), info={"a": a, "n2": hc / a})

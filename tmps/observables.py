@@ -55,3 +55,32 @@ def kinetic_energy(state: dict, rho: float, area: float) -> float:
     """Kinetic energy per unit depth (J/m) of the fluid: sum 1/2 rho area |u|^2."""
     fluid = state["kind"] == FLUID
     return float(0.5 * rho * area * np.sum(state["vel"][fluid] ** 2))
+
+
+class PressureProbe:
+    """Pressure (Pa) at a fixed point, written to series.csv as ``name``.
+
+    The value is ``probe_pressure``: the mean pressure of fluid particles within
+    ``radius`` (m; default 2.1 l0 of the run), weighted by 1 - r^2/radius^2."""
+
+    def __init__(self, name: str, point, radius: float):
+        self.name, self.point, self.radius = name, (float(point[0]), float(point[1])), float(radius)
+
+    def __call__(self, state: dict) -> float:
+        return probe_pressure(state, self.point, self.radius)
+
+
+class LevelProbe:
+    """Water level (m) along the vertical line x, written to series.csv as ``name``.
+
+    The connected top of the fluid in the strip |x' - x| < half_width,
+    from the floor y0 up (``strip_surface``; droplets above a gap of ``gap`` m
+    do not count), plus half a row pitch.  nan where the line is dry."""
+
+    def __init__(self, name: str, x: float, half_width: float, y0: float, gap: float, half_pitch: float):
+        self.name = name
+        self.x, self.half_width, self.y0, self.gap, self.half_pitch = x, half_width, y0, gap, half_pitch
+
+    def __call__(self, state: dict) -> float:
+        return strip_surface(state, self.x - self.half_width, self.x + self.half_width, self.y0, self.gap,
+                             self.half_pitch)

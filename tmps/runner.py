@@ -261,6 +261,8 @@ class Runner:
                    "cg_residual": solver.last.cg_residual, "max_speed": solver.max_speed()}
             if sc.observables is not None:
                 row.update(sc.observables(host))
+            for probe in sc.probes:
+                row[probe.name] = probe(host)
             self.series.add(row)
         if self._due("snap", sc.snapshot_every) or (final and self.written["snap"] != self.t):
             self.written["snap"] = self.t

@@ -44,6 +44,7 @@ class Scene:
     snapshot_every: float  # s
     u_ref: float = 0.0  # m/s, velocity scale of the flow: floor of u_max in the Courant limit
     observables: Callable[[dict], dict] | None = None  # host state -> {column: value}
+    probes: list = field(default_factory=list)  # observables.PressureProbe / LevelProbe: one column each
     exact_pressure: Callable[[np.ndarray], np.ndarray] | None = None  # pos (N,2) -> Pa
     info: dict[str, Any] = field(default_factory=dict)  # derived geometry etc. for the manifest
 
