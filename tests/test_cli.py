@@ -74,3 +74,28 @@ def test_existing_results_are_not_overwritten_without_force(scenes_dir, tmp_path
     assert (out / "series.csv").read_text() == "precious\n"
     assert cli.main(args + ["--force"]) == 0
     assert (out / "series.csv").read_text() != "precious\n"
+
+
+def test_vtk_output_reads_back(scenes_dir, tmp_path):
+    from tmps.outputs.vtk import read_pvd, read_vtu
+
+    out = tmp_path / "v"
+    assert cli.main(["run", str(scenes_dir / "hydrostatic.py"), "--out", str(out), "--l0", "4e-3", "--t-end", "0.02",
+                     "--snapshot-every", "0.01", "--vtk", "--quiet"]) == 0
+    entries = read_pvd(out / "vtk" / "run.pvd")
+    assert [round(t, 6) for t, _ in entries] == [0.0, 0.01, 0.02]
+    snap = load_snapshot(list_snapshots(out)[-1])
+    v = read_vtu(out / "vtk" / entries[-1][1])
+    assert np.array_equal(v["points"][:, :2], snap["pos"])
+    assert np.array_equal(v["pressure"], snap["p"])
+    assert np.array_equal(v["kind"], snap["kind"])
+    assert np.array_equal(v["surface"].astype(bool), snap["surface"])
+
+
+def test_gui_without_a_display_is_refused_clearly(scenes_dir, tmp_path, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    rc = cli.main(["run", str(scenes_dir / "hydrostatic.py"), "--out", str(tmp_path / "g"), "--t-end", "1e-3",
+                   "--gui", "--quiet"])
+    assert rc == 2
+    assert not (tmp_path / "g" / "series.csv").exists()

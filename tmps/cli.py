@@ -37,6 +37,7 @@ def _add_run(sub) -> None:
     r.add_argument("--frames-every", type=float, default=0.0, metavar="S",
                    help="render a pressure frame into DIR/frames every S simulated seconds")
     r.add_argument("--vtk", action="store_true", help="also write ParaView files (vtk/*.vtu, vtk/run.pvd)")
+    r.add_argument("--gui", action="store_true", help="show a live window (needs a display; never required)")
     r.add_argument("--quiet", action="store_true", help="no progress line")
 
 
@@ -69,8 +70,8 @@ def cmd_run(args) -> int:
     try:
         res = run(scene, out, force=args.force, resume=bool(args.resume), arch=args.arch,
                   progress=not args.quiet, frames_every=args.frames_every, vtk=args.vtk,
-                  checkpoint_every=args.checkpoint_every)
-    except (RunDirExists, BackendError, FileNotFoundError, ValueError) as e:
+                  checkpoint_every=args.checkpoint_every, gui=args.gui)
+    except (RunDirExists, BackendError, FileNotFoundError, ValueError, RuntimeError) as e:
         print(f"tmps run: {e}", file=sys.stderr)
         return 2
     c = scene.particles.counts()

@@ -157,8 +157,9 @@ class Runner:
     """One run of one scene into one folder."""
 
     def __init__(self, scene: Scene, out: str | Path, *, arch: str | None = None, progress: bool = True,
-                 frames_every: float = 0.0, vtk: bool = False, checkpoint_every: float = 0.0):
+                 frames_every: float = 0.0, vtk: bool = False, checkpoint_every: float = 0.0, gui: bool = False):
         self.scene, self.out = scene, Path(out)
+        self.gui = LiveWindow(scene) if gui else None
         self.progress_on = progress
         self.frames_every, self.vtk, self.checkpoint_every = frames_every, vtk, checkpoint_every
         values = scene.values
@@ -171,7 +172,7 @@ class Runner:
 
             self.solver.surface_tension = SurfaceTension(self.solver)
         self.t, self.step, self.dt = 0.0, 0, 0.0
-        self.next = {"series": 0.0, "snap": 0.0, "frame": 0.0, "checkpoint": checkpoint_every}
+        self.next = {"series": 0.0, "snap": 0.0, "frame": 0.0, "gui": 0.0, "checkpoint": checkpoint_every}
         self.written = {"series": None, "snap": None}
         self.warned = {"left_domain": 0, "cg_cap": 0}
         self.cg_streak = 0
@@ -213,6 +214,7 @@ class Runner:
         if self.vtk:
             from .outputs.vtk import PvdWriter
 
+            (self.out / "vtk").mkdir(parents=True, exist_ok=True)
             self.pvd = PvdWriter(self.out / "vtk" / "run.pvd", resume=resume)
         if resume:
             # outputs written after the checkpoint are recomputed identically: drop them
@@ -278,6 +280,8 @@ class Runner:
         if self.frames_every > 0 and self._due("frame", self.frames_every):
             host = host if host is not None else solver.state.host()
             self._render(host)
+        if self.gui is not None and self._due("gui", self.gui.every):
+            self.gui.show(host if host is not None else solver.state.host(), self.t)
         if self.checkpoint_every > 0 and self._due("checkpoint", self.checkpoint_every):
             self.checkpoint()
 
@@ -391,12 +395,43 @@ class Runner:
             self._write_manifest(status, reason)
 
 
+class LiveWindow:
+    """``--gui``: a live Taichi window of the particles (pressure-coloured), only
+    where a display exists; nothing is opened or imported otherwise."""
+
+    every = 0.005  # s of simulated time between window updates
+
+    def __init__(self, scene: Scene):
+        import os
+
+        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") or sys.platform in ("darwin", "win32")):
+            raise RuntimeError("--gui needs a display (DISPLAY is not set); leave --gui out, or use "
+                               "--frames-every S to write frames instead")
+        self.scene = scene
+        self.window = None
+
+    def show(self, host: dict, t: float) -> None:
+        import taichi as ti
+
+        d = self.scene.domain
+        span = max(d.x1 - d.x0, d.y1 - d.y0)
+        if self.window is None:
+            self.window = ti.GUI(f"tmps: {self.scene.name}", res=(800, 800), background_color=0xFFFFFF)
+        pos = (host["pos"] - (d.x0, d.y0)) / span
+        p = np.clip(host["p"] / max(1.0, float(np.percentile(host["p"], 99))), 0.0, 1.0)
+        col = ((p * 255).astype(np.uint32) << 16) | (((1 - p) * 255).astype(np.uint32))
+        col[host["kind"] != 0] = 0x888888
+        self.window.circles(pos, radius=max(1.0, 800 * self.scene.numerics.l0 / span / 2), color=col)
+        self.window.text(f"t = {t:.3f} s", (0.02, 0.98), color=0x000000)
+        self.window.show()
+
+
 def run(scene: Scene, out: str | Path, *, force: bool = False, resume: bool = False, arch: str | None = None,
         progress: bool = True, frames_every: float = 0.0, vtk: bool = False,
-        checkpoint_every: float = 0.0) -> RunResult:
+        checkpoint_every: float = 0.0, gui: bool = False) -> RunResult:
     """Simulate ``scene`` to its end time, writing outputs into ``out``."""
     r = Runner(scene, out, arch=arch, progress=progress, frames_every=frames_every, vtk=vtk,
-               checkpoint_every=checkpoint_every)
+               checkpoint_every=checkpoint_every, gui=gui)
     r.resume() if resume else r.start(force)
     status, reason = r.loop()
     if status != "finished" and progress:
