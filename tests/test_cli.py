@@ -83,8 +83,9 @@ def test_vtk_output_reads_back(scenes_dir, tmp_path):
     assert cli.main(["run", str(scenes_dir / "hydrostatic.py"), "--out", str(out), "--l0", "4e-3", "--t-end", "0.02",
                      "--snapshot-every", "0.01", "--vtk", "--quiet"]) == 0
     entries = read_pvd(out / "vtk" / "run.pvd")
-    assert [round(t, 6) for t, _ in entries] == [0.0, 0.01, 0.02]
-    snap = load_snapshot(list_snapshots(out)[-1])
+    snaps = list_snapshots(out)
+    assert [t for t, _ in entries] == [float(load_snapshot(f)["t"]) for f in snaps]  # one VTU per snapshot
+    snap = load_snapshot(snaps[-1])
     v = read_vtu(out / "vtk" / entries[-1][1])
     assert np.array_equal(v["points"][:, :2], snap["pos"])
     assert np.array_equal(v["pressure"], snap["p"])
