@@ -60,8 +60,27 @@ def _fmt(v) -> str:
 
 
 def read_series(path: str | Path) -> dict[str, np.ndarray]:
-    """``series.csv`` as a dict of float arrays by column name."""
+    """Read a solver ``series.csv`` into ``{column name: float array}`` using the header row for names.
+
+    Non-numeric cells become NaN; a header-only file gives empty arrays.
+    """
     path = Path(path)
-    header = path.read_text().splitlines()[0].split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return {name: data[:, k] for k, name in enumerate(header)}
+    with open(path, encoding="utf-8") as fh:
+        lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
+    if not lines:
+        raise ValueError(f"{path}: empty csv")
+    names = [c.strip() for c in lines[0].strip().split(",")]
+    rows = [_parse_floats(ln.strip().split(","), len(names)) for ln in lines[1:]]
+    data = np.array(rows, dtype=float).reshape(len(rows), len(names))
+    return {name: data[:, j] for j, name in enumerate(names)}
+
+
+def _parse_floats(cells: list[str], width: int) -> list[float]:
+    """Convert csv cells to floats (NaN where a cell is not a number), padded or cut to ``width``."""
+    out = []
+    for c in list(cells)[:width]:
+        try:
+            out.append(float(c))
+        except ValueError:
+            out.append(float("nan"))
+    return out + [float("nan")] * (width - len(out))

@@ -42,6 +42,8 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from .files import atomic_write_bytes
+
 __all__ = ["write_vtu", "read_vtu", "PvdWriter", "read_pvd", "VTK_VERTEX"]
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -63,31 +65,6 @@ _VTK_TO_NUMPY = {
     "Float64": np.dtype("<f8"),
 }
 _HEADER_DTYPES = {"UInt32": np.dtype("<u4"), "UInt64": np.dtype("<u8")}
-
-
-# --------------------------------------------------------------------------
-# atomic write
-# --------------------------------------------------------------------------
-def _atomic_write_bytes(path: PathLike, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (temporary file in the same directory + os.replace).
-
-    The temporary file is named ``.<basename>.<random>.tmp`` and is removed if
-    anything fails before the rename.  The final file gets mode 0o644.
-    """
-    path = Path(path)
-    directory = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.chmod(tmp, 0o644)  # mkstemp creates 0o600; make outputs world-readable like open() would
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
 
 
 # --------------------------------------------------------------------------
@@ -195,7 +172,7 @@ def write_vtu(path: PathLike, pos, vel, p, n, kind, surface, t: float | None = N
         "</UnstructuredGrid>\n",
         "</VTKFile>\n",
     ]
-    _atomic_write_bytes(path, "".join(parts).encode("ascii"))
+    atomic_write_bytes(path, "".join(parts).encode("ascii"))
 
 
 def _decode_data_array(el: ET.Element, header_dtype: np.dtype) -> np.ndarray:
@@ -370,4 +347,4 @@ class PvdWriter:
             # repr(float) round-trips exactly through float()
             lines.append(f'<DataSet timestep="{t!r}" group="" part="0" file={quoteattr(fname)}/>')
         lines += ["</Collection>", "</VTKFile>", ""]
-        _atomic_write_bytes(self.path, "\n".join(lines).encode("utf-8"))
+        atomic_write_bytes(self.path, "\n".join(lines).encode("utf-8"))

@@ -15,7 +15,7 @@ from typing import Dict, Iterable, List, Sequence
 
 import numpy as np
 
-from ._atomic import atomic_path
+from ..outputs.files import atomic_path
 from .data import (FLUID, every_indices, list_snapshots, load_manifest, load_snapshot, nearest_indices, read_series,
                    run_l0, snapshot_times, view_domain)
 from .frame import LAYERS, FrameOptions, FrameRenderer, auto_speed_max, frame_path

@@ -13,9 +13,9 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
-#: Snapshot file name pattern inside ``RUN_DIR/snapshots``.
-SNAPSHOT_GLOB = "snap_*.npz"
-_SNAPSHOT_RE = re.compile(r"snap_(\d+)\.npz$")
+from ..outputs.series import read_series  # noqa: F401  (re-exported for the render modules)
+from ..outputs.snapshots import list_snapshots  # noqa: F401
+from ..outputs.snapshots import load_snapshot as _load_snapshot
 
 #: Particle kinds as stored in the ``kind`` array (3: ghost, a deactivated particle, never drawn).
 FLUID, WALL, DUMMY, GHOST = 0, 1, 2, 3
@@ -32,12 +32,6 @@ def load_manifest(run_dir: Path) -> dict:
         return json.load(fh)
 
 
-def list_snapshots(run_dir: Path) -> List[Path]:
-    """Return the snapshot files of ``run_dir`` (``snapshots/snap_NNNNNN.npz``) sorted by index."""
-    files = [p for p in (Path(run_dir) / "snapshots").glob(SNAPSHOT_GLOB) if _SNAPSHOT_RE.search(p.name)]
-    return sorted(files, key=lambda p: int(_SNAPSHOT_RE.search(p.name).group(1)))
-
-
 def snapshot_time(path: Path) -> float:
     """Return the simulated time ``t`` (s) stored in one snapshot, reading only that array."""
     with np.load(path) as z:
@@ -50,18 +44,12 @@ def snapshot_times(paths: Sequence[Path]) -> np.ndarray:
 
 
 def load_snapshot(path: Path) -> Dict[str, np.ndarray]:
-    """Load one snapshot ``.npz`` into a dict of arrays (``t`` and ``l0`` as Python floats).
-
-    Keys as written by the solver: ``t`` (s), ``step``, ``pos`` (N,2) m, ``vel``
-    (N,2) m/s, ``p`` (N,) Pa, ``n`` (N,), ``kind`` (N,) int8, ``surface`` (N,)
-    bool, optionally ``l0`` (m).
-    """
-    with np.load(path) as z:
-        snap = {k: z[k] for k in z.files}
-    if "t" in snap:
-        snap["t"] = float(snap["t"])
-    if "l0" in snap:
-        snap["l0"] = float(snap["l0"])
+    """One snapshot as a dict of arrays (``outputs.snapshots.load_snapshot``) with
+    ``t`` and ``l0`` as Python floats."""
+    snap = _load_snapshot(path)
+    for k in ("t", "l0"):
+        if k in snap:
+            snap[k] = float(snap[k])
     return snap
 
 
@@ -145,33 +133,6 @@ def every_indices(times: np.ndarray, every: float) -> List[int]:
         if not out or out[-1] != i:
             out.append(i)
     return out
-
-
-def read_series(path: Path) -> Dict[str, np.ndarray]:
-    """Read a solver ``series.csv`` into ``{column name: float array}`` using the header row for names.
-
-    Non-numeric cells become NaN; a header-only file gives empty arrays.
-    """
-    path = Path(path)
-    with open(path, encoding="utf-8") as fh:
-        lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
-    if not lines:
-        raise ValueError(f"{path}: empty csv")
-    names = [c.strip() for c in lines[0].strip().split(",")]
-    rows = [_parse_floats(ln.strip().split(","), len(names)) for ln in lines[1:]]
-    data = np.array(rows, dtype=float).reshape(len(rows), len(names))
-    return {name: data[:, j] for j, name in enumerate(names)}
-
-
-def _parse_floats(cells: Sequence[str], width: int) -> List[float]:
-    """Convert csv cells to floats (NaN where a cell is not a number), padded or cut to ``width``."""
-    out = []
-    for c in list(cells)[:width]:
-        try:
-            out.append(float(c))
-        except ValueError:
-            out.append(float("nan"))
-    return out + [float("nan")] * (width - len(out))
 
 
 def is_series_csv(path: Path) -> bool:

@@ -16,7 +16,7 @@ from typing import Dict, Mapping, Optional, Tuple
 import numpy as np
 from PIL import Image, ImageDraw
 
-from ._atomic import atomic_path
+from ..outputs.files import atomic_path
 from .data import DUMMY, FLUID, WALL, Domain, domain_from_particles
 from .decor import draw_arrows, draw_colorbar, draw_scalebar, get_font
 from .piv import default_window, grid_for_domain, piv_from_snapshot

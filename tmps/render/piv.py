@@ -13,7 +13,7 @@ from typing import Mapping, Tuple
 
 import numpy as np
 
-from ._atomic import atomic_path
+from ..outputs.files import atomic_path
 from .data import FLUID
 
 #: The paper's experiment: 15 px interrogation windows on a 512 px camera image.

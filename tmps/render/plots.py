@@ -14,7 +14,7 @@ from typing import Dict, Mapping, Optional, Sequence
 
 import numpy as np
 
-from ._atomic import atomic_path
+from ..outputs.files import atomic_path
 from .data import is_series_csv, read_series, read_xy_csv
 
 #: The paper's Fig. 11 quantities (m) and their legend names.

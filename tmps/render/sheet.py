@@ -9,7 +9,7 @@ from typing import List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 from PIL import Image
 
-from ._atomic import atomic_path
+from ..outputs.files import atomic_path
 from .data import FLUID, Domain
 from .decor import draw_colorbar, get_font
 from .frame import FrameOptions, FrameRenderer, auto_size, auto_speed_max, colorbar_title, default_font_px, speed_of

@@ -13,7 +13,7 @@ from typing import Iterable, List, Optional, Sequence, Union
 import numpy as np
 from PIL import Image
 
-from ._atomic import atomic_path
+from ..outputs.files import atomic_path
 
 FrameSource = Union[str, Path, np.ndarray, Image.Image]
 
