@@ -65,6 +65,13 @@ PRESETS = {
     "classroom": {"l0": 2.0e-3, "t_end": 1.0, "snapshot_every": 0.02},
     # the coarsest that builds: for the end-to-end CLI test
     "ci": {"pipe_width": 0.016, "pipe_wall": 0.016, "min_across": 3},
+    # variants of the paper's case (scenes/README.md)
+    "wide_pipe": {"pipe_width": 0.020},
+    "deep": {"pipe_bottom": 0.010},  # submergence 60 mm instead of 50 mm
+    "wide_tank": {"width": 0.200},
+    "no_tension": {"surface_tension": False},
+    "square": {"lattice": "square"},
+    "classic_surface": {"surface_rule": "density"},
 }
 
 

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import base64
 import os
-import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Dict, List, Tuple, Union
