@@ -155,7 +155,8 @@ COMMON: dict[str, Param] = {
 SURFACE_TENSION: dict[str, Param] = {
     "surface_tension": Param(True, "", "surface tension on (paper III.2) or off (no kernels, no fields)"),
     "sigma": Param(72.75e-3, "N/m", "surface tension coefficient (water: 72.75e-3)", (0.0, 100.0)),
-    "re_st": Param(1.0, "l0", "surface-tension partner search radius (paper: one diameter)", (0.5, 4.0)),
+    "re_st": Param(1.5, "l0", "surface-tension partner search radius (paper: one diameter = 1.0; measured: "
+                   "1.0 finds two partners for only 55 % of a drop's surface particles, 1.5 for 99.5 %)", (0.5, 4.0)),
 }
 
 

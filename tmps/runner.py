@@ -91,6 +91,17 @@ def choose_dt(scene: Scene, max_speed: float) -> float:
     return dt
 
 
+def last_steps(dt: float, remaining: float) -> float:
+    """dt, shortened so the run lands on t_end without a tiny last step: the
+    MPS pressure scales like 1/dt (source terms), so a sliver of a step would
+    give a pressure spike.  The last two steps share the remainder."""
+    if remaining <= dt:
+        return remaining
+    if remaining < 2.0 * dt:
+        return 0.5 * remaining
+    return dt
+
+
 @dataclass
 class RunResult:
     out: Path
@@ -356,7 +367,7 @@ class Runner:
                 while (self.step < n_fixed) if fixed else (self.t < sc.t_end * (1 - 1e-12)):
                     self.dt = choose_dt(sc, self.solver.max_speed())
                     if not fixed:
-                        self.dt = min(self.dt, sc.t_end - self.t)
+                        self.dt = last_steps(self.dt, sc.t_end - self.t)
                     self.solver.step(self.dt)
                     self.step += 1
                     self.t = self.step * self.dt if fixed else self.t + self.dt

@@ -1,25 +1,25 @@
 """Surface tension (paper III.2, eqs. 8 to 14 as restored in NOTES.md; after
-Himeno and Watanabe 1999).
+Himeno and Watanabe 1999), in three kernels.
 
-Surface particles of the model ("outer" particles, kernel ``outer_layer``):
-particles judged at the free surface (flag 1, fluid or pressure wall) that
-are also on the OUTERMOST layer: no active particle lies within r_cone of i
-inside the cone of half-angle 45 degrees around i's outward normal
-n_out = -sum_j x_ij w(r_ij) / |x_ij| (the number-density gradient, reversed;
-re = re_pnd).  [our reading, tmps] The density/quadrant judgement flags about
-two layers of a free surface (n* < 0.97 n0 holds at 0.87 l0 depth on the
-staggered lattice); the model needs the one chain of particles that forms
-the interface, and second-layer "surface" particles would otherwise pick
-partners on both sides of them and push themselves out of the fluid.  On the
-staggered lattice the particle above a second-layer particle sits 30 degrees
-off its normal and the chain neighbours of an outer particle 60 degrees or
-more, so 45 degrees is the widest margin (a scan region in the spirit of
-Marrone et al. 2010, J. Comput. Phys. 229, 3652).
+1. ``outer_layer``: the surface particles of the model.  A particle takes part
+   ("outer") if it is a fluid or pressure-wall particle judged at the free
+   surface (flag 1) AND lies on the outermost layer: no active particle
+   within r_cone of it inside the cone of half-angle 45 degrees around its
+   outward normal n_out = -sum_j x_ij w(r_ij) / r_ij (number-density gradient
+   reversed, re = re_pnd).  [our reading, tmps] The density/quadrant
+   judgement flags about two layers of a free surface (n* < 0.97 n0 still
+   holds at 0.87 l0 depth on the staggered lattice); second-layer "surface"
+   particles pick partners on both sides of them, get forces of up to
+   0.87 sigma pointing out of the fluid and leave it.  On the staggered
+   lattice the particle above a second-layer particle sits 30 degrees off its
+   normal and the chain neighbours of an outer particle 60 degrees or more:
+   45 degrees is the widest margin (a scan region in the spirit of Marrone et
+   al. 2010, J. Comput. Phys. 229, 3652).
 
-Force on every FLUID outer particle i (kernel ``surface_tension_acceleration``):
+2. ``surface_tension_force``: the paper's force on every FLUID outer particle i
 
-    partners   the other outer particles j with |x_ij| <= r_st (r_st = re_st
-               l0; paper: one diameter).  Fewer than two partners: no force.
+    partners   the other outer particles j with |x_ij| <= r_st (r_st = re_st l0;
+               paper: one diameter).  Fewer than two partners: no force.
     p1, p2     the two partners farthest apart from each other (with exactly
                two partners, those two).  Ties keep the first pair in
                neighbour-list order (the list order is deterministic).
@@ -29,17 +29,26 @@ Force on every FLUID outer particle i (kernel ``surface_tension_acceleration``):
                curvature of the circle through the three points (1/m; 0 when
                they are collinear) (eq. 12)
     F_i        = sigma kappa (|p2 - p1| / 2) n, per unit depth (N/m) (eq. 8)
-    a_i        = F_i / (rho A_cell), A_cell the area one particle stands for
 
-so |F_i| = sigma sin(angle p1 x_i p2): on a circle of radius R with surface
-spacing s it is sigma s / R, the Laplace pressure sigma / R on the arc s the
-particle stands for, and summed over a closed drop the inward forces give
-sigma / R.  The cos(theta) projection of eqs. 13 and 14 (a wall contact
-angle) is not applied [our reading, NOTES.md].
+   so |F_i| = sigma sin(angle p1 x_i p2): on a circle of radius R with
+   surface spacing s it is sigma s / R, the Laplace pressure sigma / R on the
+   arc s the particle stands for.  The cos(theta) projection of eqs. 13 and
+   14 (a wall contact angle) is not applied [our reading, NOTES.md].
 
-The host passes r_st with a relative round-off allowance so that lattice
-neighbours at exactly re_st l0 count.  Every particle writes only itself: no
-atomics, the result is deterministic.
+3. ``spread_force``: F_i is shared, total conserved, between i and the fluid
+   particles j beneath it (|x_ij| < r_s and x_ij within 60 degrees of the
+   inward normal -n_out_i), with weights w_s(r) = 1 - r^2 / r_s^2 (1 for i
+   itself), and a_j = sum_i F_i w_s(r_ij) / (W_i rho A_cell), W_i = sum of i's
+   weights.  [our reading, tmps] The MPS pressure gradient (eq. 4) resolves
+   the pressure jump at a free surface over its radius re_grad, so a force
+   on the outer particle alone is balanced by nothing but the second layer,
+   itself at p = 0: the surface layer is squeezed onto it (measured: 0.5 l0,
+   the collision distance), the surface judgement flickers and the interior
+   pressure swings between 0.2 and 0.9 sigma/R.  Spread over r_s = re_grad
+   the force meets the pressure gradient where it acts.  r_s = 0 applies the
+   force to i only (the paper's wording).
+
+Every particle writes only itself (gathers): no atomics, deterministic.
 """
 
 import taichi as ti
@@ -47,7 +56,7 @@ import taichi as ti
 from .weight import w
 
 FLUID, WALL, GHOST = 0, 1, 3
-COS_CONE = 0.7071067811865476  # cos 45 degrees: half-angle of the outer-layer scan cone
+COS_CONE = 0.7071067811865476  # cos 45 deg: half-angle of the outer-layer scan cone
 
 
 @ti.func
@@ -67,18 +76,35 @@ def circle_curvature(p1, x, p2):
     return kappa
 
 
+@ti.func
+def w_spread(r, r_s):
+    """Spreading weight (dimensionless): 1 - r^2 / r_s^2 for r < r_s (m), else 0."""
+    out = 0.0
+    if r < r_s:
+        out = 1.0 - r * r / (r_s * r_s)
+    return out
+
+
+@ti.func
+def beneath(x_ij, r_ij, normal_i, cos_in):
+    """True if x_ij (m, length r_ij) lies within acos(cos_in) of the inward normal -normal_i."""
+    return -x_ij.dot(normal_i) >= cos_in * r_ij
+
+
 @ti.kernel
 def outer_layer(pos: ti.template(), kind: ti.template(), surface: ti.template(), start: ti.template(),
-                nbr: ti.template(), re_n: float, wk: ti.template(), r_cone: float, outer: ti.template()):
+                nbr: ti.template(), re_n: float, wk: ti.template(), r_cone: float, outer: ti.template(),
+                normal: ti.template()):
     """outer_i = 1 for fluid and pressure-wall particles with surface flag 1 on the outermost layer.
 
-    re_n: radius of the normal estimate n_out = -sum_j x_ij w(r_ij, re_n) / r_ij (m);
-    r_cone: reach of the scan cone (m).  Outer: n_out != 0 and no active
-    neighbour j (any kind but ghost) with r_ij < r_cone and x_ij . n_out >
-    cos(45 deg) r_ij |n_out|.
+    re_n: radius (m) of the outward normal n_out = -sum_j x_ij w(r_ij, re_n) / r_ij
+    over active neighbours; r_cone: reach (m) of the scan cone.  Outer: n_out != 0
+    and no active neighbour j with r_ij < r_cone and x_ij . n_out > cos(45 deg)
+    r_ij |n_out|.  normal_i = n_out / |n_out| (unit) for outer particles, else 0.
     """
     for i in pos:
         flag = 0
+        unit = ti.Vector([0.0, 0.0])
         if (kind[i] == FLUID or kind[i] == WALL) and surface[i] == 1:
             g = ti.Vector([0.0, 0.0])
             for k in range(start[i], start[i + 1]):
@@ -87,34 +113,35 @@ def outer_layer(pos: ti.template(), kind: ti.template(), surface: ti.template(),
                 r_ij = x_ij.norm()
                 if kind[j] != GHOST and r_ij > 0.0:
                     g += x_ij * (w(r_ij, re_n, wk) / r_ij)
-            n_out = -g
-            n_norm = n_out.norm()
-            if n_norm > 0.0:
+            g_norm = g.norm()
+            if g_norm > 0.0:
+                n_out = -g / g_norm
                 flag = 1
                 for k in range(start[i], start[i + 1]):
                     j = nbr[k]
                     x_ij = pos[j] - pos[i]
                     r_ij = x_ij.norm()
-                    if kind[j] != GHOST and r_ij < r_cone and x_ij.dot(n_out) > COS_CONE * r_ij * n_norm:
+                    if kind[j] != GHOST and r_ij < r_cone and x_ij.dot(n_out) > COS_CONE * r_ij:
                         flag = 0
+                if flag == 1:
+                    unit = n_out
         outer[i] = flag
+        normal[i] = unit
 
 
 @ti.kernel
-def surface_tension_acceleration(pos: ti.template(), kind: ti.template(), outer: ti.template(),
-                                 start: ti.template(), nbr: ti.template(), r_st: float, sigma: float,
-                                 inv_mass: float, acc: ti.template(), st_acc: ti.template(),
-                                 partners: ti.template(), mode: ti.template()):
-    """acc_i += a_i = sigma kappa_i (|p2 - p1|/2) n_i / (rho A_cell) for fluid outer particles.
+def surface_tension_force(pos: ti.template(), kind: ti.template(), outer: ti.template(), start: ti.template(),
+                          nbr: ti.template(), r_st: float, sigma: float, force: ti.template(),
+                          partners: ti.template()):
+    """force_i = sigma kappa_i (|p2 - p1| / 2) n_i (N/m, per unit depth) for fluid outer particles.
 
     outer: the flags of ``outer_layer``; r_st: partner search radius (m);
-    sigma: N/m; inv_mass = 1/(rho A_cell) (m/kg, per unit depth).  Also writes
-    st_acc_i = a_i (m/s^2) and partners_i = the number of partners found (-1
-    for particles that are not fluid outer particles).  Paper eqs. 8 to 12
-    (NOTES.md; Himeno and Watanabe 1999).
+    sigma: N/m.  partners_i = the number of partners found (-1 for particles
+    that are not fluid outer particles).  Paper eqs. 8 to 12 (NOTES.md;
+    Himeno and Watanabe 1999).
     """
     for i in pos:
-        a = ti.Vector([0.0, 0.0])
+        f = ti.Vector([0.0, 0.0])
         count = -1
         if kind[i] == FLUID and outer[i] == 1:
             count = 0
@@ -141,11 +168,54 @@ def surface_tension_acceleration(pos: ti.template(), kind: ti.template(), outer:
                 p1, p2 = pos[j1], pos[j2]
                 x_im = 0.5 * (p1 + p2) - pos[i]
                 dist = x_im.norm()
-                if ti.static(mode == 1):
-                    a = sigma * inv_mass * ((p1 - pos[i]).normalized() + (p2 - pos[i]).normalized())
-                elif dist > 0.0:
+                if dist > 0.0:
                     kappa = circle_curvature(p1, pos[i], p2)
-                    a = (sigma * kappa * 0.5 * (p2 - p1).norm() * inv_mass / dist) * x_im
-        st_acc[i] = a
+                    f = (sigma * kappa * 0.5 * (p2 - p1).norm() / dist) * x_im
+        force[i] = f
         partners[i] = count
-        acc[i] += a
+
+
+@ti.kernel
+def spread_weights(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(),
+                   force: ti.template(), normal: ti.template(), r_s: float, cos_in: float,
+                   wsum: ti.template()):
+    """wsum_i = 1 + sum_j w_s(r_ij) over fluid j beneath i, for particles with a force; else 0.
+
+    r_s: spreading radius (m); cos_in: cosine of the half-angle of the inward cone."""
+    for i in pos:
+        ws = 0.0
+        if kind[i] == FLUID and force[i].norm() > 0.0:
+            ws = 1.0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                x_ij = pos[j] - pos[i]
+                r_ij = x_ij.norm()
+                if kind[j] == FLUID and beneath(x_ij, r_ij, normal[i], cos_in):
+                    ws += w_spread(r_ij, r_s)
+        wsum[i] = ws
+
+
+@ti.kernel
+def spread_force(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(),
+                 force: ti.template(), normal: ti.template(), wsum: ti.template(), r_s: float, cos_in: float,
+                 inv_mass: float, acc: ti.template(), st_acc: ti.template()):
+    """acc_j += st_acc_j = sum_i force_i w_s(r_ij) / (wsum_i rho A_cell) over i = j and i beneath-related.
+
+    Gathers, for every fluid particle j, its own share (weight 1) and the
+    shares of the neighbours i it lies beneath.  inv_mass = 1/(rho A_cell)
+    (m/kg, per unit depth); st_acc (m/s^2) keeps the added acceleration."""
+    for j in pos:
+        a = ti.Vector([0.0, 0.0])
+        if kind[j] == FLUID:
+            if wsum[j] > 0.0:
+                a += force[j] / wsum[j]
+            for k in range(start[j], start[j + 1]):
+                i = nbr[k]
+                if wsum[i] > 0.0:
+                    x_ij = pos[j] - pos[i]
+                    r_ij = x_ij.norm()
+                    if beneath(x_ij, r_ij, normal[i], cos_in):
+                        a += force[i] * (w_spread(r_ij, r_s) / wsum[i])
+            a *= inv_mass
+            acc[j] += a
+        st_acc[j] = a

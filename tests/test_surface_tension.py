@@ -1,0 +1,270 @@
+"""Surface tension (paper III.2, eqs. 8 to 14; tmps/surface_tension.py) and the droplet scene.
+
+Geometry of the model: unit tests on hand-built particle sets (curvature of
+three points, a ring of surface particles, a flat surface, the outer-layer
+filter, the spreading, determinism).
+
+Physics, through ``tmps.runner.run`` on scenes/droplet.py (R = 5 mm water
+drop, zero gravity).  Resolutions and tolerances come from the measured
+convergence (NOTES in scenes/droplet.py):
+    Laplace pressure   mean interior pressure / (sigma/R) = 1.25, 1.14, 1.09 at
+                       R/l0 = 10, 20, 30 (first order, about 1 + 2.7 l0/R):
+                       the issue's 10 % holds at R/l0 = 30, and the two coarse
+                       runs extrapolate (Richardson, first order) to within 5 %;
+    square             relaxes: the boundary perimeter falls toward 2 pi R;
+    ellipse            n = 2 oscillation, omega_0^2 = omega_d^2 + gamma^2 from a
+                       damped-cosine fit, 4.5 % above 6 sigma / (rho R^3) at
+                       R/l0 = 30 (nu = 5e-5): the issue's 15 % holds there.
+The viscosity is the scene's 1e-4 m^2/s (5e-5 for the oscillation): the
+model is unstable at water's 1e-6 (tmps/surface_tension.py).
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import taichi as ti
+from scipy.optimize import curve_fit
+from scipy.spatial import cKDTree
+
+from tmps import geometry as geo
+from tmps.geometry import Box, ParticleSet
+from tmps.kernels import surface_tension as kst
+from tmps.outputs.series import read_series
+from tmps.params import COMMON, resolve, with_surface_tension
+from tmps.runner import run
+from tmps.scene import load_scene, make_scene
+from tmps.stepper import Solver
+from tmps.surface_tension import SurfaceTension
+
+L0 = 1.0e-3
+SIGMA, RHO = 72.75e-3, 1000.0
+
+
+# -- helpers --------------------------------------------------------------------
+def st_solver(particles: ParticleSet, **values) -> tuple[Solver, SurfaceTension]:
+    """A Solver (initialised: neighbours, density, surface flags) with the surface-tension stage."""
+    vals = resolve(with_surface_tension(COMMON), {"l0": L0, "g": 0.0, **values})
+    lo = particles.pos.min(axis=0) - 5 * L0
+    hi = particles.pos.max(axis=0) + 5 * L0
+    solver = Solver(make_scene("st-test", vals, particles, Box(lo[0], lo[1], hi[0], hi[1])))
+    solver.initialise()
+    st = SurfaceTension(solver)
+    solver.surface_tension = st
+    return solver, st
+
+
+def fluid(pos: np.ndarray) -> ParticleSet:
+    """Fluid particles at rest at ``pos`` (m, (N, 2))."""
+    return ParticleSet(pos=pos, vel=np.zeros_like(pos), kind=np.zeros(len(pos), dtype=np.int8))
+
+
+def apply(solver: Solver, st: SurfaceTension) -> dict:
+    """Zero the acceleration, add the surface tension once, return the stage's host arrays."""
+    solver.state.acc.fill(0.0)
+    st.add_acceleration(solver)
+    return st.host()
+
+
+def ring(n: int, spacing: float) -> np.ndarray:
+    """n points (m) on the circle whose chords are ``spacing`` (m)."""
+    R = spacing / (2.0 * np.sin(np.pi / n))
+    a = 2.0 * np.pi * np.arange(n) / n
+    return np.stack([R * np.cos(a), R * np.sin(a)], axis=1), R
+
+
+# -- geometry of the model -------------------------------------------------------
+def test_curvature_of_three_points_on_a_circle_is_one_over_its_radius():
+    """kappa = 4 A / (|p1 - x| |p2 - x| |p2 - p1|) (eq. 12) is 1/R for any three
+    points of a circle of radius R, and 0 for collinear points."""
+    rng = np.random.default_rng(1)
+    m = 50
+    radii = rng.uniform(1e-3, 1.0, m)
+    ang = rng.uniform(0, 2 * np.pi, (m, 3))
+    centre = rng.uniform(-1, 1, (m, 2))
+    pts = centre[:, None, :] + radii[:, None, None] * np.stack([np.cos(ang), np.sin(ang)], axis=2)
+    line = np.array([[[0.0, 0.0], [1.0, 2.0], [3.0, 6.0]]])  # collinear
+    pts = np.concatenate([pts, line])
+    p = ti.Vector.field(2, ti.f64, (len(pts), 3))
+    out = ti.field(ti.f64, len(pts))
+    p.from_numpy(pts)
+
+    @ti.kernel
+    def curv():
+        for k in range(out.shape[0]):
+            out[k] = kst.circle_curvature(p[k, 0], p[k, 1], p[k, 2])
+
+    curv()
+    k = out.to_numpy()
+    np.testing.assert_allclose(k[:m] * radii, 1.0, rtol=1e-9)
+    assert k[m] == 0.0
+
+
+def test_force_on_a_ring_of_surface_particles_points_to_the_centre_with_the_laplace_pressure():
+    """A ring of N fluid particles, chords l0, all flagged surface: every particle's
+    partners are its two ring neighbours, the force points to the centre with
+    |F| = sigma sin(2 pi / N), i.e. the pressure |F| / l0 = sigma cos(pi / N) / R
+    on the arc it stands for (-> sigma / R), and the acceleration is |F| / (rho A_cell)."""
+    n = 60
+    pos, R = ring(n, L0)
+    solver, st = st_solver(fluid(pos))
+    solver.state.surface.fill(1)
+    h = apply(solver, st)
+    assert h["outer"].all() and (h["partners"] == 2).all()
+    F = h["force"]
+    radial = -np.sum(F * pos, axis=1) / R
+    tangential = (pos[:, 0] * F[:, 1] - pos[:, 1] * F[:, 0]) / R
+    np.testing.assert_allclose(radial, SIGMA * np.sin(2 * np.pi / n), rtol=1e-9)
+    assert np.abs(tangential).max() < 1e-9 * SIGMA
+    np.testing.assert_allclose(radial / L0, SIGMA * np.cos(np.pi / n) / R, rtol=1e-9)
+    assert abs(radial.mean() / L0 / (SIGMA / R) - 1) < 2e-3
+    mass = RHO * geo.cell_area("staggered", L0)
+    np.testing.assert_allclose(h["acc"], F / mass, rtol=1e-12, atol=0)  # nothing beneath a bare ring
+    np.testing.assert_allclose(solver.state.acc.to_numpy(), F / mass, rtol=1e-12, atol=0)
+
+
+def test_flat_surface_gets_no_force_and_only_its_top_row_is_the_model_surface():
+    """The flat top of a lattice block: partners are collinear (kappa = 0), so no
+    force; the judgement also flags the second row (n* < 0.97 n0 at 0.87 l0
+    depth) but only the top row passes the outer-layer filter."""
+    p = fluid(geo.lattice_points("staggered", L0, (0.0, 0.0), (0.03, 0.012)))
+    solver, st = st_solver(p)
+    h = apply(solver, st)
+    y, x = p.pos[:, 1], p.pos[:, 0]
+    away = (x > x.min() + 4 * L0) & (x < x.max() - 4 * L0)
+    pitch = geo.row_pitch("staggered", L0)
+    top = away & (y > y.max() - 0.5 * pitch)
+    second = away & (np.abs(y - (y.max() - pitch)) < 0.5 * pitch)
+    surface = solver.state.surface.to_numpy() == 1
+    assert top.sum() > 15 and surface[top].all()
+    assert surface[second].any()  # the premise of the filter
+    assert h["outer"][top].all() and not h["outer"][second].any()
+    assert (h["partners"][top] == 2).all()
+    assert np.abs(h["force"][top]).max() == 0.0
+    assert np.abs(h["acc"][top | second]).max() == 0.0
+
+
+def test_spreading_beneath_the_surface_conserves_the_total_force():
+    """The force of each surface particle is shared with the fluid beneath it:
+    sum_j rho A_cell a_j equals sum_i F_i, and the shares stay within r_s = re_grad."""
+    scene = load_scene_droplet(shape="circle", l0=0.5e-3)
+    solver = Solver(scene)
+    solver.initialise()
+    st = SurfaceTension(solver)
+    h = apply(solver, st)
+    mass = RHO * geo.cell_area("staggered", 0.5e-3)
+    total = h["force"].sum(axis=0)
+    np.testing.assert_allclose(mass * h["acc"].sum(axis=0), total, rtol=1e-10, atol=1e-12 * SIGMA)
+    has_force = np.linalg.norm(h["force"], axis=1) > 0
+    got = np.linalg.norm(h["acc"], axis=1) > 0
+    assert got.sum() > has_force.sum()  # shared with particles beneath
+    pos = solver.state.pos.to_numpy()
+    d, _ = cKDTree(pos[has_force]).query(pos[got])
+    assert d.max() < solver.k.re_grad
+
+
+def test_surface_tension_is_deterministic():
+    """Two calls on the same state give bit-identical accelerations (gathers, no atomics)."""
+    scene = load_scene_droplet(shape="ellipse", l0=0.5e-3)
+    solver = Solver(scene)
+    solver.initialise()
+    st = SurfaceTension(solver)
+    a = apply(solver, st)["acc"]
+    b = apply(solver, st)["acc"]
+    assert np.array_equal(a, b) and np.abs(a).max() > 0
+
+
+def test_scene_without_surface_tension_runs_no_surface_tension_stage(tmp_path):
+    """surface_tension=false: sigma = 0 in the physics and the runner times no
+    surface_tension stage; with it on, the stage runs."""
+    timed = {}
+    for on in (False, True):
+        scene = load_scene_droplet(shape="circle", l0=2e-3, radius=0.02, surface_tension=on, dt=1e-4,
+                                   t_end=3e-4, snapshot_every=0.0)
+        assert (scene.physics.sigma > 0) == on
+        out = tmp_path / str(on)
+        assert run(scene, out, progress=False).status == "finished"
+        timed[on] = json.loads((out / "manifest.json").read_text())["stage_seconds"]
+    assert "surface_tension" not in timed[False] and "surface_tension" in timed[True]
+
+
+# -- physics through the runner ----------------------------------------------------
+def load_scene_droplet(**overrides):
+    """scenes/droplet.py with parameter overrides (SI units)."""
+    return load_scene(Path(__file__).resolve().parents[1] / "scenes" / "droplet.py", overrides=overrides)
+
+
+def run_droplet(tmp_path_factory, name, **overrides):
+    """Run scenes/droplet.py; return (scene, series rows at full time steps)."""
+    scene = load_scene_droplet(snapshot_every=0.0, **overrides)
+    out = tmp_path_factory.mktemp(name)
+    res = run(scene, out, progress=False)
+    assert res.status == "finished", res.reason
+    s = read_series(out / "series.csv")
+    full = s["dt"] > 0.5 * s["dt"].max()  # the last step is cut to t_end; MPS pressure ~ 1/dt
+    full[0] = True  # t = 0
+    return scene, {k: v[full] for k, v in s.items()}
+
+
+def laplace_ratio(scene, s, t_from):
+    """Mean interior pressure over rows with t >= t_from (s), divided by sigma / R (Pa)."""
+    sigma, R = scene.values["sigma"], scene.values["radius"]
+    return float(np.mean(s["interior_pressure"][s["t"] >= t_from]) / (sigma / R))
+
+
+def test_circular_drop_interior_pressure_matches_laplace_within_10_percent_at_30_particles_per_radius(
+        tmp_path_factory):
+    """Mean interior pressure (fluid deeper than 3 l0), averaged over 0.018 to 0.025 s
+    (settled), within 10 % of sigma / R at R = 30 l0 (measured +9.4 %)."""
+    scene, s = run_droplet(tmp_path_factory, "laplace30", shape="circle", l0=5e-3 / 30, t_end=0.025)
+    ratio = laplace_ratio(scene, s, 0.018)
+    print(f"\nLaplace R/l0 = 30: p_int / (sigma/R) = {ratio:.4f}")
+    assert abs(ratio - 1.0) < 0.10, f"p_int / (sigma/R) = {ratio:.3f}"
+
+
+def test_laplace_pressure_error_falls_at_first_order_and_extrapolates_to_sigma_over_r(tmp_path_factory):
+    """R = 10 l0 and 20 l0: the error halves (first order, measured +25 % and +14 %)
+    and the Richardson extrapolation 2 p(20) - p(10) is within 5 % of sigma / R."""
+    sc10, s10 = run_droplet(tmp_path_factory, "laplace10", shape="circle", l0=5e-3 / 10, t_end=0.045)
+    sc20, s20 = run_droplet(tmp_path_factory, "laplace20", shape="circle", l0=5e-3 / 20, t_end=0.045)
+    p10, p20 = laplace_ratio(sc10, s10, 0.03), laplace_ratio(sc20, s20, 0.03)
+    print(f"\nLaplace R/l0 = 10: {p10:.4f}, 20: {p20:.4f}, Richardson: {2 * p20 - p10:.4f}")
+    assert p10 > p20 > 1.0, (p10, p20)
+    assert (p20 - 1.0) < 0.7 * (p10 - 1.0), (p10, p20)
+    assert abs(2 * p20 - p10 - 1.0) < 0.05, (p10, p20)
+
+
+def test_square_drop_relaxes_toward_a_circle(tmp_path_factory):
+    """The square (side sqrt(pi) R) rounds off: the boundary perimeter falls by at
+    least half of the ideal 11.4 % (4 sqrt(pi) R -> 2 pi R) and never rises above
+    its start; the drop does not break up (perimeter stays above 90 % of 2 pi R's share)."""
+    scene, s = run_droplet(tmp_path_factory, "square", shape="square", l0=5e-3 / 10, t_end=0.15)
+    P = s["perimeter"]
+    P0 = P[0]
+    ideal = P0 * 2 * np.pi / (4 * np.sqrt(np.pi))  # the same polygon measure on a circle
+    late = np.mean(P[s["t"] >= 0.12])
+    print(f"\nsquare perimeter: start {P0 * 1e3:.2f} mm, late {late * 1e3:.2f} mm, ideal {ideal * 1e3:.2f} mm")
+    assert late < P0 - 0.5 * (P0 - ideal), (P0, late, ideal)
+    assert late > 0.9 * ideal
+    assert P[1:].max() <= P0 * 1.005
+
+
+def test_elliptic_drop_oscillates_in_the_n2_mode_at_the_capillary_frequency(tmp_path_factory):
+    """Aspect b/a = 1.15 (deformation 0.14), R = 30 l0, nu = 5e-5: a damped cosine
+    fitted to (<x^2> - <y^2>) / (<x^2> + <y^2>) over 0.16 s (1.5 periods) gives
+    omega_0^2 = omega_d^2 + gamma^2 within 15 % of 6 sigma / (rho R^3) (measured +4.5 %)."""
+    scene, s = run_droplet(tmp_path_factory, "ellipse30", shape="ellipse", aspect=1.15, l0=5e-3 / 30,
+                           nu=5e-5, t_end=0.16, series_every=2.0e-3)
+    t, D = s["t"], s["deformation"]
+    w_th = np.sqrt(scene.info["omega2_theory"])
+
+    def f(t, A, g, w, ph, C):
+        return A * np.exp(-g * t) * np.cos(w * t + ph) + C
+
+    (A, g, w, ph, C), _ = curve_fit(f, t, D, p0=[D[0], 1.0, w_th, 0.0, 0.0])
+    assert np.sqrt(np.mean((f(t, A, g, w, ph, C) - D) ** 2)) < 0.1 * abs(A)  # it is a damped cosine
+    assert 0 < g < 0.3 * w  # decaying, under-damped
+    ratio = (w * w + g * g) / w_th**2
+    print(f"\nellipse: omega_d = {w:.2f}, gamma = {g:.2f} 1/s, omega_0^2 / theory = {ratio:.4f}, "
+          f"omega_d^2 / theory = {w * w / w_th**2:.4f}")
+    assert abs(ratio - 1.0) < 0.15, f"omega_0^2 / theory = {ratio:.3f} (omega_d = {w:.1f}, gamma = {g:.1f} 1/s)"
