@@ -23,9 +23,12 @@ periods with decaying amplitude and settles (paper, sections V and VI).
     w = pipe_width (inner), each pipe wall pipe_wall thick; the pipe is empty
     above pipe_bottom at t = 0.
 
-Expect (default, l0 = 1 mm): the column peaks near 70 mm at about 0.2 s;
-the first period is close to the rigid-column estimate
-omega^2 = g (1 + A_p/A_r) / (L + l_a).  About 3 minutes for 2 s on 2 cores.
+Expect (default, l0 = 1.38 mm, twice the paper's spacing): the column peaks
+near 72 mm at about 0.21 s, the upward velocity vanishes at about 0.22 s, and
+the column oscillates with a period of about 0.49 s (longer than the
+rigid-column estimate omega^2 = g (1 + A_p/A_r) / (L + l_a), 0.40 to 0.44 s
+for l_a from 0 to the pipe width) and settles by 2 s.  About 3 minutes for
+2 s on 2 cores; the paper's l0 = 0.69 mm takes about 30 minutes.
 
 Run:
     tmps run scenes/pipe_in_tank.py                   # default, 2 s
@@ -46,7 +49,7 @@ NAME = "pipe_in_tank"
 
 # -- Parameters ---------------------------------------------------------------
 PARAMETERS = {
-    **with_surface_tension(common(t_end=2.0, l0=1.0e-3, snapshot_every=0.01, series_every=1.0e-3)),
+    **with_surface_tension(common(t_end=2.0, l0=1.38e-3, snapshot_every=0.01, series_every=1.0e-3)),
     "width": Param(0.100, "m", "tank inner width", (0.02, 2.0)),
     "depth": Param(0.070, "m", "water depth at t = 0 outside the pipe", (0.01, 1.0)),
     "pipe_width": Param(0.010, "m", "pipe inner width w", (0.002, 0.5)),
