@@ -80,7 +80,7 @@ def main():
     if a.csv_dir:
         a.csv_dir.mkdir(parents=True, exist_ok=True)
         for r in res:
-            step = max(1, int(round(0.002 / np.median(np.diff(r["t"])))))
+            step = max(1, int(round(0.005 / np.median(np.diff(r["t"])))))
             np.savetxt(a.csv_dir / f"{r['run']}.csv", np.stack([r["t"][::step], r["L"][::step]], axis=1),
                        delimiter=",", header="t_s,column_length_m", comments="", fmt="%.5g")
 
