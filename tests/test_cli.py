@@ -100,3 +100,17 @@ def test_gui_without_a_display_is_refused_clearly(scenes_dir, tmp_path, monkeypa
                    "--gui", "--quiet"])
     assert rc == 2
     assert not (tmp_path / "g" / "series.csv").exists()
+
+
+def test_render_plots_and_frames_from_a_real_short_run(scenes_dir, tmp_path):
+    import imageio.v3 as iio
+
+    out = tmp_path / "pipe"
+    assert cli.main(["run", str(scenes_dir / "pipe_in_tank.py"), "--out", str(out), "--preset", "ci", "--l0", "4e-3",
+                     "--t-end", "0.02", "--snapshot-every", "0.01", "--quiet"]) == 0
+    assert cli.main(["render", str(out), "--plot", "--what", "both", "--every", "0.01", "--size", "400x300"]) == 0
+    levels = iio.imread(out / "plots" / "levels.png")
+    assert levels.ndim == 3 and levels.shape[0] > 100
+    frames = sorted((out / "frames").glob("pressure_*.png"))
+    assert len(frames) == len(list_snapshots(out))
+    assert iio.imread(frames[0]).shape[:2] == (300, 400)
