@@ -1,0 +1,37 @@
+"""Sloshing: water 40 mm deep in a 100 mm tank, its surface tilted at t = 0.
+
+Expect the surface to slosh at the first mode, omega^2 = g k tanh(k H), k = pi/W.
+    tmps run scenes/slosh.py
+"""
+import numpy as np
+
+from tmps import geometry as geo
+from tmps import observables as obs
+from tmps.params import Param, common
+from tmps.scene import layout_for, make_scene
+
+NAME = "slosh"
+
+# -- Parameters
+PARAMETERS = {
+    **common(t_end=1.0, l0=2e-3),
+    "width": Param(0.10, "m", "tank inner width", (0.01, 5.0)),
+    "depth": Param(0.04, "m", "mean water depth", (0.005, 5.0)),
+    "tilt": Param(0.005, "m", "surface height difference between the walls at t = 0", (0.0, 0.1)),
+}
+
+
+def build(p):
+    # -- Geometry: a tank, fluid below a tilted line
+    lay = layout_for(p)  # wall layers deep enough for every interaction radius
+    inner = geo.tank(lay, p.width, 2 * p.depth, (lay.wall_depth + lay.dummy_depth + 1) * p.l0)
+    lay.fluid.append(geo.Box(0.0, 0.0, p.width, p.depth + p.tilt))
+    parts = lay.build()
+    surface = p.depth + p.tilt * (0.5 - parts.pos[:, 0] / p.width)
+    keep = (parts.kind != geo.FLUID) | (parts.pos[:, 1] < surface)
+    parts = geo.ParticleSet(parts.pos[keep], parts.vel[keep], parts.kind[keep])
+    # -- Outputs: the water level at both walls, declared as probes
+    h2 = geo.row_pitch(p.lattice, p.l0) / 2
+    probes = [obs.LevelProbe("level_left", 2 * p.l0, p.l0, 0.0, 2.5 * p.l0, h2),
+              obs.LevelProbe("level_right", p.width - 2 * p.l0, p.l0, 0.0, 2.5 * p.l0, h2)]
+    return make_scene(NAME, vars(p), parts, inner, probes=probes, u_ref=np.sqrt(2 * p.g * p.tilt))
