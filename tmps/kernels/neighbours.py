@@ -59,25 +59,38 @@ def bin_particles(pos: ti.template(), kind: ti.template(), origin: ti.math.vec2,
         cell_start[0] = 0
 
 
+@ti.func
+def walk_cells(i, pos, origin, inv_h, nx: ti.i32, ny: ti.i32, cell_start, cell_ids, r_list, nbr, k0: ti.i32,
+               write: ti.template()) -> ti.i32:
+    """Visit the 3x3 cells around particle i in a fixed order; count the j != i
+    within r_list and, with ``write``, store them at nbr[k0], nbr[k0 + 1], ..."""
+    n = 0
+    cx, cy = cell_xy(pos[i], origin, inv_h, nx, ny)
+    for dy in range(-1, 2):
+        for dx in range(-1, 2):
+            ux, uy = cx + dx, cy + dy
+            if 0 <= ux < nx and 0 <= uy < ny:
+                c = uy * nx + ux
+                for s in range(cell_start[c], cell_start[c + 1]):
+                    j = cell_ids[s]
+                    x_ij = pos[j] - pos[i]
+                    ok = j != i and x_ij.dot(x_ij) < r_list * r_list
+                    if ti.static(write):
+                        if ok:
+                            nbr[k0 + n] = j
+                    n += ti.cast(ok, ti.i32)  # branchless count (TAICHI.md)
+    return n
+
+
 @ti.kernel
 def count_neighbours(pos: ti.template(), kind: ti.template(), origin: ti.math.vec2, inv_h: float,
                      nx: ti.i32, ny: ti.i32, cell_start: ti.template(), cell_ids: ti.template(),
-                     r_list: float, count: ti.template()):
+                     r_list: float, nbr: ti.template(), count: ti.template()):
     """count[i] = number of j within r_list of particle i (fluid and wall i only)."""
     for i in pos:
         n = 0
         if kind[i] == FLUID or kind[i] == WALL:
-            cx, cy = cell_xy(pos[i], origin, inv_h, nx, ny)
-            for dy in range(-1, 2):
-                for dx in range(-1, 2):
-                    ux, uy = cx + dx, cy + dy
-                    if 0 <= ux < nx and 0 <= uy < ny:
-                        c = uy * nx + ux
-                        for s in range(cell_start[c], cell_start[c + 1]):
-                            j = cell_ids[s]
-                            x_ij = pos[j] - pos[i]
-                            ok = j != i and x_ij.dot(x_ij) < r_list * r_list
-                            n += ti.cast(ok, ti.i32)
+            n = walk_cells(i, pos, origin, inv_h, nx, ny, cell_start, cell_ids, r_list, nbr, 0, False)
         count[i] = n
 
 
@@ -100,19 +113,7 @@ def fill_neighbours(pos: ti.template(), kind: ti.template(), origin: ti.math.vec
     for i in pos:
         pos_ref[i] = pos[i]
         if kind[i] == FLUID or kind[i] == WALL:
-            k = start[i]
-            cx, cy = cell_xy(pos[i], origin, inv_h, nx, ny)
-            for dy in range(-1, 2):
-                for dx in range(-1, 2):
-                    ux, uy = cx + dx, cy + dy
-                    if 0 <= ux < nx and 0 <= uy < ny:
-                        c = uy * nx + ux
-                        for s in range(cell_start[c], cell_start[c + 1]):
-                            j = cell_ids[s]
-                            x_ij = pos[j] - pos[i]
-                            if j != i and x_ij.dot(x_ij) < r_list * r_list:
-                                nbr[k] = j
-                                k += 1
+            walk_cells(i, pos, origin, inv_h, nx, ny, cell_start, cell_ids, r_list, nbr, start[i], True)
 
 
 @ti.kernel
@@ -160,7 +161,7 @@ class NeighbourList:
     def build(self, pos, kind) -> None:
         """Rebuild the list at the current positions."""
         bin_particles(pos, kind, *self._grid_args())
-        count_neighbours(pos, kind, *self._grid_args(), self.r_list, self.count)
+        count_neighbours(pos, kind, *self._grid_args(), self.r_list, self.nbr, self.count)
         self.total = int(exclusive_scan(self.count, self.start))
         if self.total > self.capacity:
             self.capacity = int(self.total * 1.25) + 1
