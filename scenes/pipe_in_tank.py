@@ -64,8 +64,9 @@ PARAMETERS = {
 PRESETS = {
     # the paper's resolution and fixed time step (section V); thinner walls as in NOTES.md
     "paper": {"l0": 0.69e-3, "dt": 1.0e-5, "pipe_wall": 3.0e-3},
-    # coarse: 1 s simulated with frames in well under a minute (classroom demos)
-    "classroom": {"l0": 2.0e-3, "t_end": 1.0, "snapshot_every": 0.02},
+    # coarse: 1 s simulated with frames in under 30 s (classroom demos); Courant 0.4
+    # costs no accuracy measured at l0 = 2 mm (README, "Speed against accuracy")
+    "classroom": {"l0": 2.0e-3, "t_end": 1.0, "snapshot_every": 0.02, "courant": 0.4, "series_every": 5.0e-3},
     # the coarsest that builds: for the end-to-end CLI test
     "ci": {"pipe_width": 0.016, "pipe_wall": 0.016, "min_across": 3},
     # variants of the paper's case (scenes/README.md)
