@@ -87,7 +87,7 @@ def build(p):
     _check_geometry(p, xc, re_max_m)
     lay = layout_for(p)
     t_tank = (lay.wall_depth + lay.dummy_depth + 1.0) * p.l0
-    inner = geo.tank(lay, p.width, p.pipe_top, t_tank)
+    geo.tank(lay, p.width, p.pipe_top, t_tank)
     channel = geo.vertical_pipe(lay, xc, w, T, y_low, p.pipe_top)
     lay.fluid.append(geo.Box(0.0, 0.0, p.width, p.depth))
     lay.exclude.append(channel)  # sealed top: no water in the pipe above its lower end

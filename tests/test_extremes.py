@@ -85,7 +85,7 @@ def falling_drop_scene(speed):
     vals = resolve(COMMON, {"l0": 2e-3, "t_end": 0.06, "snapshot_every": 0.01})
     p = SimpleNamespace(**vals)
     lay = layout_for(p)
-    inner = geo.tank(lay, 0.06, 0.06, (lay.wall_depth + lay.dummy_depth + 1) * p.l0)
+    geo.tank(lay, 0.06, 0.06, (lay.wall_depth + lay.dummy_depth + 1) * p.l0)
     lay.fluid.append(geo.Ellipse(0.03, 0.02, 0.01, 0.01))
     parts = lay.build()
     parts.vel[parts.kind == geo.FLUID] = (0.0, -speed)

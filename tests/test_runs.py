@@ -1,14 +1,12 @@
 """Runs as a user sees them: determinism, interruption and resume, failure handling."""
 
 import json
-import os
 import signal
 import subprocess
 import sys
 import time
 
 import numpy as np
-import pytest
 
 from tmps.outputs.series import read_series
 from tmps.outputs.snapshots import list_snapshots, load_snapshot

@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
-from helpers import scene_from_particles
 
 from tmps import geometry as geo
 from tmps.scene import layout_for, make_scene

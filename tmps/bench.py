@@ -295,7 +295,7 @@ def compare_solvers(args) -> int:
     n = A.shape[0]
     print(f"pressure solve of one step: {n} unknowns, {A.nnz} non-zeros, tol {tol:g}, from x = 0, "
           f"{os.cpu_count()} cores")
-    print(f"| solver | time (ms) | iterations | ms / iteration | true residual |\n|---|---|---|---|---|")
+    print("| solver | time (ms) | iterations | ms / iteration | true residual |\n|---|---|---|---|---|")
     for name, t, it, res in results:
         print(f"| {name} | {1000 * t:.1f} | {it} | {1000 * t / max(it, 1):.3f} | {res:.1e} |")
     return 0

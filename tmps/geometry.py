@@ -194,8 +194,3 @@ def vertical_pipe(layout: Layout, x_centre: float, inner_width: float, wall: flo
     xl, xr = x_centre - inner_width / 2.0, x_centre + inner_width / 2.0
     layout.solid += [Box(xl - wall, y_bottom, xl, y_top), Box(xr, y_bottom, xr + wall, y_top)]
     return Box(xl, y_bottom, xr, y_top)
-
-
-def wall_layers_needed(re_pressure: float, re_density: float) -> tuple[float, float]:
-    """(wall_depth, dummy_depth) in l0 for the given largest radii (in l0)."""
-    return float(re_pressure), float(re_density)

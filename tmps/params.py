@@ -14,8 +14,8 @@ the flat mapping.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from dataclasses import dataclass
+from typing import Any, Mapping
 
 
 class ParameterError(ValueError):

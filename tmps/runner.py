@@ -189,6 +189,7 @@ class Runner:
         self.cg_streak = 0
         self.frames = 0
         self.wall_before = 0.0  # wall time of earlier segments of a resumed run
+        self.wall0 = None  # monotonic time the loop started
 
     # -- setup --------------------------------------------------------------
     def start(self, force: bool) -> None:
@@ -241,7 +242,7 @@ class Runner:
         import taichi as ti
 
         sc = self.scene
-        wall = self.wall_before + (time.monotonic() - self.wall0 if hasattr(self, "wall0") else 0.0)
+        wall = self.wall_before + (time.monotonic() - self.wall0 if self.wall0 is not None else 0.0)
         man = {
             "scene": sc.name, "status": status, "reason": reason,
             "params": sc.values, "info": sc.info, "counts": sc.particles.counts(),
@@ -314,14 +315,14 @@ class Runner:
         host = s.host()
         data = dict(host, x=s.x.to_numpy(), t=self.t, step=self.step, dt=self.dt,
                     cg_iterations=self.solver.last.cg_iterations, cg_residual=self.solver.last.cg_residual,
-                    frames=self.frames, wall_s=self.wall_before + time.monotonic() - self.wall0,
+                    frames=self.frames, wall_s=self.wall_before + time.monotonic() - (self.wall0 or time.monotonic()),
                     **{"next_" + k: v for k, v in self.next.items()}, **self.solver.nl.dump())
         atomic_savez(self.out / "checkpoint" / "state.npz", compress=False, **data)
 
     # -- health ---------------------------------------------------------------
     def check_health(self) -> None:
         """Stop (SimulationError) or warn; the message names what happened and what to change."""
-        solver, sc, num = self.solver, self.scene, self.scene.numerics
+        solver, num = self.solver, self.scene.numerics
         where = f"at step {self.step}, t = {self.t:.6f} s"
         bad = solver.count_nonfinite()
         if bad:
