@@ -27,7 +27,7 @@ Expect (default, l0 = 1.38 mm, twice the paper's spacing): the column peaks
 near 72 mm at about 0.21 s, the upward velocity vanishes at about 0.22 s, and
 the column oscillates with a period of about 0.49 s (longer than the
 rigid-column estimate omega^2 = g (1 + A_p/A_r) / (L + l_a), 0.40 to 0.44 s
-for l_a from 0 to the pipe width) and settles by 2 s.  About 3 minutes for
+for l_a from 0 to the pipe width) and settles by 2 s.  About 4 minutes for
 2 s on 2 cores; the paper's l0 = 0.69 mm takes about 30 minutes.
 
 Run:
