@@ -33,6 +33,37 @@ def matvec(a_start, a_len, a_col, a_val, diag, v, out, n: ti.i32):
         out[i] = s
 
 
+@ti.func
+def cg_update(x, r, z, d, q, diag, jacobi: ti.template(), inv_omega, rz, n: ti.i32):
+    """One CG update once q = A d is known (Hestenes and Stiefel 1952):
+    alpha = rz / (d.q), x += alpha d, r -= alpha q, z = M^-1 r (Jacobi: r / D;
+    the SSOR-transformed system: r D / w), d = z + beta d.
+    Returns (||r||^2, r.z, ok); ok = 0 on breakdown (d.q <= 0) with nothing changed."""
+    dq = 0.0
+    for i in range(n):
+        dq += d[i] * q[i]
+    rr = 0.0
+    rz_new = rz
+    ok = 0
+    if dq > 0.0:
+        ok = 1
+        alpha = rz / dq
+        rz_new = 0.0
+        for i in range(n):
+            x[i] += alpha * d[i]
+            r[i] -= alpha * q[i]
+            rr += r[i] * r[i]
+            if ti.static(jacobi):
+                z[i] = r[i] / diag[i]
+            else:
+                z[i] = diag[i] * inv_omega * r[i]
+            rz_new += r[i] * z[i]
+        beta = rz_new / rz
+        for i in range(n):
+            d[i] = z[i] + beta * d[i]
+    return rr, rz_new, ok
+
+
 @ti.kernel
 def pcg_jacobi(a_start: ti.template(), a_len: ti.template(), a_col: ti.template(), a_val: ti.template(),
                diag: ti.template(), b: ti.template(), x: ti.template(), r: ti.template(), z: ti.template(),
@@ -65,24 +96,10 @@ def pcg_jacobi(a_start: ti.template(), a_len: ti.template(), a_col: ti.template(
             rr = 0.0
         while it < max_iter and ti.sqrt(rr) > tol * b_norm:
             matvec(a_start, a_len, a_col, a_val, diag, d, q, n)
-            dq = 0.0
-            for i in range(n):
-                dq += d[i] * q[i]
-            if dq <= 0.0:
+            rr_new, rz_new, ok = cg_update(x, r, z, d, q, diag, True, 1.0, rz, n)
+            if ok == 0:
                 break  # breakdown: A not positive definite on this direction
-            alpha = rz / dq
-            rr = 0.0
-            rz_new = 0.0
-            for i in range(n):
-                x[i] += alpha * d[i]
-                r[i] -= alpha * q[i]
-                rr += r[i] * r[i]
-                z[i] = r[i] / diag[i]
-                rz_new += r[i] * z[i]
-            beta = rz_new / rz
-            rz = rz_new
-            for i in range(n):
-                d[i] = z[i] + beta * d[i]
+            rr, rz = rr_new, rz_new
             it += 1
         # true residual
         matvec(a_start, a_len, a_col, a_val, diag, x, q, n)
@@ -171,24 +188,10 @@ def pcg_ssor(a_start: ti.template(), a_lo: ti.template(), a_len: ti.template(), 
         while True:
             while it < max_iter and ti.sqrt(rr) > target * bh_norm and b_norm > 0.0:
                 eisenstat_product(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, d, t, q, n)
-                dq = 0.0
-                for i in range(n):
-                    dq += d[i] * q[i]
-                if dq <= 0.0:
+                rr_new, rz_new, ok = cg_update(xh, r, z, d, q, diag, False, inv_omega, rz, n)
+                if ok == 0:
                     break  # breakdown: A not positive definite on this direction
-                alpha = rz / dq
-                rr = 0.0
-                rz_new = 0.0
-                for i in range(n):
-                    xh[i] += alpha * d[i]
-                    r[i] -= alpha * q[i]
-                    z[i] = diag[i] * inv_omega * r[i]
-                    rr += r[i] * r[i]
-                    rz_new += r[i] * z[i]
-                beta = rz_new / rz
-                rz = rz_new
-                for i in range(n):
-                    d[i] = z[i] + beta * d[i]
+                rr, rz = rr_new, rz_new
                 it += 1
             # back to x = (D/w + U)^-1 xh and its true residual
             upper_solve(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, xh, x, n)
