@@ -34,6 +34,26 @@ def matvec(a_start, a_len, a_col, a_val, diag, v, out, n: ti.i32):
 
 
 @ti.func
+def norm(v, n: ti.i32):
+    """||v|| (serial sum, deterministic)."""
+    s = 0.0
+    for i in range(n):
+        s += v[i] * v[i]
+    return ti.sqrt(s)
+
+
+@ti.func
+def residual_norm(a_start, a_len, a_col, a_val, diag, b, x, q, n: ti.i32):
+    """||b - A x||, with q = A x as scratch."""
+    matvec(a_start, a_len, a_col, a_val, diag, x, q, n)
+    s = 0.0
+    for i in range(n):
+        e = b[i] - q[i]
+        s += e * e
+    return ti.sqrt(s)
+
+
+@ti.func
 def cg_update(x, r, z, d, q, diag, jacobi: ti.template(), inv_omega, rz, n: ti.i32):
     """One CG update once q = A d is known (Hestenes and Stiefel 1952):
     alpha = rz / (d.q), x += alpha d, r -= alpha q, z = M^-1 r (Jacobi: r / D;
@@ -74,10 +94,7 @@ def pcg_jacobi(a_start: ti.template(), a_len: ti.template(), a_col: ti.template(
     ti.loop_config(serialize=True)
     for _ in range(1):
         n = b.shape[0]
-        bb = 0.0
-        for i in range(n):
-            bb += b[i] * b[i]
-        b_norm = ti.sqrt(bb)
+        b_norm = norm(b, n)
         matvec(a_start, a_len, a_col, a_val, diag, x, q, n)
         rz = 0.0
         rr = 0.0
@@ -102,13 +119,9 @@ def pcg_jacobi(a_start: ti.template(), a_len: ti.template(), a_col: ti.template(
             rr, rz = rr_new, rz_new
             it += 1
         # true residual
-        matvec(a_start, a_len, a_col, a_val, diag, x, q, n)
-        tr = 0.0
-        for i in range(n):
-            e = b[i] - q[i]
-            tr += e * e
+        tr = residual_norm(a_start, a_len, a_col, a_val, diag, b, x, q, n)
         info[0] = ti.cast(it, ti.f64)
-        info[1] = ti.sqrt(tr) / b_norm if b_norm > 0.0 else 0.0
+        info[1] = tr / b_norm if b_norm > 0.0 else 0.0
         info[2] = b_norm
 
 
@@ -148,16 +161,10 @@ def pcg_ssor(a_start: ti.template(), a_lo: ti.template(), a_len: ti.template(), 
     for _ in range(1):
         n = b.shape[0]
         inv_omega = 1.0 / omega
-        bb = 0.0
-        for i in range(n):
-            bb += b[i] * b[i]
-        b_norm = ti.sqrt(bb)
+        b_norm = norm(b, n)
         # initial true residual, for the report
-        matvec(a_start, a_len, a_col, a_val, diag, x, q, n)
-        rr0 = 0.0
-        for i in range(n):
-            rr0 += (b[i] - q[i]) * (b[i] - q[i])
-        info[3] = ti.sqrt(rr0) / b_norm if b_norm > 0.0 else 0.0
+        r0 = residual_norm(a_start, a_len, a_col, a_val, diag, b, x, q, n)
+        info[3] = r0 / b_norm if b_norm > 0.0 else 0.0
         # xh = (D/w + U) x ;  r = (D/w + L)^-1 b - A^ xh
         for i in range(n):
             s = diag[i] * inv_omega * x[i]
@@ -169,10 +176,7 @@ def pcg_ssor(a_start: ti.template(), a_lo: ti.template(), a_len: ti.template(), 
             for k in range(a_start[i], a_start[i] + a_lo[i]):
                 s -= a_val[k] * r[a_col[k]]
             r[i] = s / (diag[i] * inv_omega)
-        bh = 0.0
-        for i in range(n):
-            bh += r[i] * r[i]
-        bh_norm = ti.sqrt(bh)
+        bh_norm = norm(r, n)
         eisenstat_product(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, xh, t, q, n)
         rr = 0.0
         rz = 0.0
@@ -198,12 +202,8 @@ def pcg_ssor(a_start: ti.template(), a_lo: ti.template(), a_len: ti.template(), 
             if b_norm == 0.0:
                 for i in range(n):
                     x[i] = 0.0
-            matvec(a_start, a_len, a_col, a_val, diag, x, q, n)
-            tr = 0.0
-            for i in range(n):
-                e = b[i] - q[i]
-                tr += e * e
-            true_rel = ti.sqrt(tr) / b_norm if b_norm > 0.0 else 0.0
+            tr = residual_norm(a_start, a_len, a_col, a_val, diag, b, x, q, n)
+            true_rel = tr / b_norm if b_norm > 0.0 else 0.0
             if true_rel <= tol or it >= max_iter or b_norm == 0.0 or ti.sqrt(rr) == 0.0:
                 break
             target *= ti.max(0.05, 0.5 * tol / true_rel)
