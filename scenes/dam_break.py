@@ -59,7 +59,7 @@ def build(p):
     if min(a, hc) < 4 * p.l0:
         raise GeometryError(f"the column must be at least 4 particles wide and high (l0 <= {min(a, hc) / 4:.3g} m)")
     lay = layout_for(p)
-    geo.tank(lay, p.tank_length, p.tank_height, (lay.wall_depth + lay.dummy_depth + 1) * p.l0)
+    geo.tank(lay, p.tank_length, p.tank_height, lay.wall_thickness)
     lay.fluid.append(geo.Box(0.0, 0.0, a, hc))
     particles = lay.build()
     domain = geo.Box(0.0, 0.0, p.tank_length, p.tank_height + hc)

@@ -34,7 +34,7 @@ PRESETS = {
 def build(p):
     # -- Geometry -------------------------------------------------------------
     lay = layout_for(p)
-    wall = (lay.wall_depth + lay.dummy_depth + 1.0) * p.l0
+    wall = lay.wall_thickness
     inner = geo.tank(lay, p.width, p.depth * 1.5, wall)
     lay.fluid.append(geo.Box(0.0, 0.0, p.width, p.depth))
     particles = lay.build()

@@ -86,7 +86,7 @@ def build(p):
     re_max_m = max(p.re_pnd, p.re_grad, p.re_lap, p.re_visc, p.quad_outer) * p.l0
     _check_geometry(p, xc, re_max_m)
     lay = layout_for(p)
-    t_tank = (lay.wall_depth + lay.dummy_depth + 1.0) * p.l0
+    t_tank = lay.wall_thickness
     geo.tank(lay, p.width, p.pipe_top, t_tank)
     channel = geo.vertical_pipe(lay, xc, w, T, y_low, p.pipe_top)
     lay.fluid.append(geo.Box(0.0, 0.0, p.width, p.depth))

@@ -24,7 +24,7 @@ PARAMETERS = {
 def build(p):
     # -- Geometry: a tank, fluid below a tilted line
     lay = layout_for(p)  # wall layers deep enough for every interaction radius
-    inner = geo.tank(lay, p.width, 2 * p.depth, (lay.wall_depth + lay.dummy_depth + 1) * p.l0)
+    inner = geo.tank(lay, p.width, 2 * p.depth, lay.wall_thickness)
     lay.fluid.append(geo.Box(0.0, 0.0, p.width, p.depth + p.tilt))
     parts = lay.build()
     surface = p.depth + p.tilt * (0.5 - parts.pos[:, 0] / p.width)

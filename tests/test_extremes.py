@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from tmps import geometry as geo
+from tmps.kinds import DEACTIVATED
 from tmps.outputs.series import read_series
 from tmps.outputs.snapshots import list_snapshots, load_snapshot
 from tmps.params import COMMON, resolve
@@ -85,7 +86,7 @@ def falling_drop_scene(speed):
     vals = resolve(COMMON, {"l0": 2e-3, "t_end": 0.06, "snapshot_every": 0.01})
     p = SimpleNamespace(**vals)
     lay = layout_for(p)
-    geo.tank(lay, 0.06, 0.06, (lay.wall_depth + lay.dummy_depth + 1) * p.l0)
+    geo.tank(lay, 0.06, 0.06, lay.wall_thickness)
     lay.fluid.append(geo.Ellipse(0.03, 0.02, 0.01, 0.01))
     parts = lay.build()
     parts.vel[parts.kind == geo.FLUID] = (0.0, -speed)
@@ -101,8 +102,8 @@ def test_drop_hitting_the_floor_at_high_speed_does_not_pass_through(tmp_path):
     for f in list_snapshots(tmp_path):
         z = load_snapshot(f)
         assert fluid_inside(z, 0.0, 0.06, 0.0, l0=2e-3)
-        ghosts = z["pos"][z["kind"] == 3]
-        assert np.all(ghosts[:, 1] > 0.06)  # departures went over the top
+        gone = z["pos"][z["kind"] == DEACTIVATED]
+        assert np.all(gone[:, 1] > 0.06)  # departures went over the top
 
 
 def test_dam_break_hitting_the_corner_does_not_pass_through(scenes_dir, tmp_path):

@@ -18,7 +18,7 @@ def check_lists(particles, **values):
     solver = Solver(scene_from_particles(particles, **values))
     solver.initialise()
     got = [set(a.tolist()) for a in solver.nl.host_lists()]
-    want = brute_force(particles.pos, particles.kind <= 1, solver.k.r_list)
+    want = brute_force(particles.pos, particles.kind <= 1, solver.const.r_list)
     assert got == want
     # every list is free of duplicates
     assert all(len(a) == len(set(a.tolist())) for a in solver.nl.host_lists())
@@ -46,4 +46,4 @@ def test_neighbour_list_rebuilds_after_skin_is_used_up():
     solver.state.pos.from_numpy(moved)
     assert solver.nl.update(solver.state.pos, solver.state.kind)
     got = [set(a.tolist()) for a in solver.nl.host_lists()]
-    assert got == brute_force(moved, p.kind <= 1, solver.k.r_list)
+    assert got == brute_force(moved, p.kind <= 1, solver.const.r_list)

@@ -31,8 +31,8 @@ def make(lattice, weight, **values):
 @pytest.mark.parametrize("lattice,weight", CASES)
 def test_number_density_interior_equals_n0(lattice, weight):
     solver, pos, inner = make(lattice, weight)
-    n = solver.state.nd.to_numpy()
-    np.testing.assert_allclose(n[inner], solver.k.n0_pnd, rtol=1e-12)
+    n = solver.state.pnd.to_numpy()
+    np.testing.assert_allclose(n[inner], solver.const.n0_pnd, rtol=1e-12)
 
 
 @pytest.mark.parametrize("lattice,weight", CASES)
@@ -41,7 +41,7 @@ def test_pressure_laplacian_of_quadratic_is_exact(lattice, weight):
     solver, pos, inner = make(lattice, weight, compressibility=0.0)
     solver.state.surface.fill(0)  # every particle an unknown: A = -lap exactly
     solver.build_pressure_equation(dt=1e-3)
-    A, _ = solver.matrix_scipy()
+    A, _ = solver.pressure.scipy()
     phi = pos[:, 0] ** 2 + 3 * pos[:, 1] ** 2
     lap = -(A @ phi)
     np.testing.assert_allclose(lap[inner], 8.0, rtol=1e-9)
@@ -51,9 +51,9 @@ def test_pressure_laplacian_of_quadratic_is_exact(lattice, weight):
 def test_viscosity_laplacian_of_quadratic_is_exact(lattice, weight):
     """acc = nu <lap u> with u = (x^2, -2 y^2), nu = 1: exact (2, -4)."""
     solver, pos, inner = make(lattice, weight, nu=1.0, g=0.0)
-    s, nl, k = solver.state, solver.nl, solver.k
+    s, nl, k = solver.state, solver.nl, solver.const
     s.vel.from_numpy(np.stack([pos[:, 0] ** 2, -2 * pos[:, 1] ** 2], axis=1))
-    explicit.explicit_acceleration(s.pos, s.vel, s.kind, nl.start, nl.nbr, k.re_visc, solver.wk, k.c_visc,
+    explicit.explicit_acceleration(s.pos, s.vel, s.kind, nl.start, nl.nbr, k.r_visc, solver.wk, k.c_visc,
                                    ti.math.vec2(0.0, 0.0), s.acc)
     acc = s.acc.to_numpy()
     np.testing.assert_allclose(acc[inner], np.tile([2.0, -4.0], (inner.sum(), 1)), rtol=1e-9)
@@ -63,10 +63,10 @@ def test_viscosity_laplacian_of_quadratic_is_exact(lattice, weight):
 def test_pressure_gradient_of_linear_is_exact(lattice, weight):
     """grad (5 x - 7 y + 100) = (5, -7), also with the p_hat = min shift of eq. 4."""
     solver, pos, inner = make(lattice, weight)
-    s, nl, k = solver.state, solver.nl, solver.k
+    s, nl, k = solver.state, solver.nl, solver.const
     s.p.from_numpy(5 * pos[:, 0] - 7 * pos[:, 1] + 100.0)
     # c_grad = d/n0 makes dvel = -<grad p>
-    correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, k.re_grad, solver.wk,
+    correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk,
                                  2.0 / k.n0_grad, s.dvel)
     grad = -s.dvel.to_numpy()
     np.testing.assert_allclose(grad[inner], np.tile([5.0, -7.0], (inner.sum(), 1)), rtol=1e-9)
@@ -76,8 +76,8 @@ def test_pressure_gradient_of_linear_is_exact(lattice, weight):
 def test_divergence_of_linear_velocity_is_exact(lattice):
     """<div u> of u = (3 x, -y) is 2 (the mixed source term's divergence)."""
     solver, pos, inner = make(lattice, "classic")
-    s, nl, k = solver.state, solver.nl, solver.k
+    s, nl, k = solver.state, solver.nl, solver.const
     s.vel.from_numpy(np.stack([3 * pos[:, 0], -pos[:, 1]], axis=1))
-    pressure.velocity_divergence(s.pos, s.vel, s.kind, nl.start, nl.nbr, k.re_grad, solver.wk,
+    pressure.velocity_divergence(s.pos, s.vel, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk,
                                  2.0 / k.n0_grad, s.div)
     np.testing.assert_allclose(s.div.to_numpy()[inner], 2.0, rtol=1e-9)

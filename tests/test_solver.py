@@ -7,6 +7,7 @@ import scipy.sparse.linalg as spla
 from tmps import geometry as geo
 from tmps.scene import layout_for, make_scene
 from tmps.params import COMMON, resolve
+from tmps.pressure_system import PressureSystem
 from tmps.stepper import Solver
 from types import SimpleNamespace
 
@@ -16,7 +17,7 @@ def small_tank(closed=False, **values):
     vals = resolve(COMMON, {"l0": 1e-3, **values})
     p = SimpleNamespace(**vals)
     lay = layout_for(p)
-    t = (lay.wall_depth + lay.dummy_depth + 1) * p.l0
+    t = lay.wall_thickness
     inner = geo.tank(lay, 0.030, 0.020, t)
     if closed:
         lay.solid.append(geo.Box(-t, 0.020, 0.030 + t, 0.020 + t))
@@ -33,9 +34,8 @@ def stepped_solver(scene, steps=2, dt=2e-4):
 
 
 def unknown_system(solver):
-    A, b = solver.matrix_scipy()
-    s = solver.state
-    unk = (s.kind.to_numpy() <= 1) & (s.surface.to_numpy() == 0)
+    A, b = solver.pressure.scipy()
+    unk = PressureSystem.unknowns(solver.state)
     return A[unk][:, unk].tocsc(), b[unk], unk
 
 
@@ -55,7 +55,7 @@ def test_cg_matches_spsolve_to_1e8(precond):
     solver = stepped_solver(small_tank(cg_tol=1e-12, precond=precond))
     A, b, unk = unknown_system(solver)
     x_ref = spla.spsolve(A, b)
-    x = solver.state.x.to_numpy()[unk]
+    x = solver.pressure.p_solve.to_numpy()[unk]
     assert np.linalg.norm(x - x_ref) <= 1e-8 * np.linalg.norm(x_ref)
     assert solver.last.cg_residual <= 1e-11
 
@@ -64,9 +64,9 @@ def test_cg_matches_spsolve_to_1e8(precond):
 def test_cg_reports_iterations_and_true_residual(precond):
     solver = stepped_solver(small_tank(cg_tol=1e-6, precond=precond))
     A, b, unk = unknown_system(solver)
-    x = solver.state.x.to_numpy()[unk]
+    x = solver.pressure.p_solve.to_numpy()[unk]
     true_res = np.linalg.norm(b - A @ x) / np.linalg.norm(b)
-    assert 0 < solver.last.cg_iterations < solver.num.cg_max_iter
+    assert 0 < solver.last.cg_iterations < solver.num.solver.cg_max_iter
     assert abs(true_res - solver.last.cg_residual) <= 1e-9
     assert true_res <= 1e-6 * 1.01
 
@@ -78,12 +78,12 @@ def test_cg_stops_at_iteration_cap(precond):
     assert solver.last.cg_residual > 1e-14
 
 
-@PRECONDS
-def test_ssor_and_jacobi_reach_the_same_solution(precond):
+def test_ssor_and_jacobi_reach_the_same_solution():
     """Both preconditioners solve the same system to the same x within the tolerance."""
     ref = stepped_solver(small_tank(cg_tol=1e-12, precond="jacobi"), steps=1)
-    other = stepped_solver(small_tank(cg_tol=1e-12, precond=precond), steps=1)
-    x_ref, x = ref.state.x.to_numpy(), other.state.x.to_numpy()
+    other = stepped_solver(small_tank(cg_tol=1e-12, precond="ssor"), steps=1)
+    x_ref, x = ref.pressure.p_solve.to_numpy(), other.pressure.p_solve.to_numpy()
+    assert ref.last.cg_iterations != other.last.cg_iterations  # two different iterations
     assert np.linalg.norm(x - x_ref) <= 1e-9 * np.linalg.norm(x_ref)
 
 
@@ -96,9 +96,10 @@ def test_fluid_without_free_surface_neither_fails_nor_hangs():
     s = solver.state
     fluid = s.kind.to_numpy() == 0
     assert not s.surface.to_numpy()[fluid].any()
-    assert solver.count_nonfinite() == 0
-    assert solver.last.cg_residual <= scene.numerics.cg_tol
+    assert solver.last.nonfinite == 0
+    assert solver.last.cg_residual <= scene.numerics.solver.cg_tol
 
     singular = stepped_solver(small_tank(closed=True, compressibility=0.0, cg_max_iter=400), steps=1)
-    assert singular.last.cg_iterations <= 400
+    assert singular.last.nonfinite == 0
+    assert np.isfinite(singular.last.cg_residual)
     assert np.all(np.isfinite(singular.state.p.to_numpy()))

@@ -49,9 +49,7 @@ def st_solver(particles: ParticleSet, **values) -> tuple[Solver, SurfaceTension]
     hi = particles.pos.max(axis=0) + 5 * L0
     solver = Solver(make_scene("st-test", vals, particles, Box(lo[0], lo[1], hi[0], hi[1])))
     solver.initialise()
-    st = SurfaceTension(solver)
-    solver.surface_tension = st
-    return solver, st
+    return solver, solver.surface_tension
 
 
 def fluid(pos: np.ndarray) -> ParticleSet:
@@ -62,7 +60,7 @@ def fluid(pos: np.ndarray) -> ParticleSet:
 def apply(solver: Solver, st: SurfaceTension) -> dict:
     """Zero the acceleration, add the surface tension once, return the stage's host arrays."""
     solver.state.acc.fill(0.0)
-    st.add_acceleration(solver)
+    solver.add_surface_tension()
     return st.host()
 
 
@@ -150,7 +148,7 @@ def test_spreading_beneath_the_surface_conserves_the_total_force():
     scene = load_scene_droplet(shape="circle", l0=0.5e-3)
     solver = Solver(scene)
     solver.initialise()
-    st = SurfaceTension(solver)
+    st = solver.surface_tension
     h = apply(solver, st)
     mass = RHO * geo.cell_area("staggered", 0.5e-3)
     total = h["force"].sum(axis=0)
@@ -160,7 +158,7 @@ def test_spreading_beneath_the_surface_conserves_the_total_force():
     assert got.sum() > has_force.sum()  # shared with particles beneath
     pos = solver.state.pos.to_numpy()
     d, _ = cKDTree(pos[has_force]).query(pos[got])
-    assert d.max() < solver.k.re_grad
+    assert d.max() < solver.const.r_grad
 
 
 def test_surface_tension_is_deterministic():
@@ -168,7 +166,7 @@ def test_surface_tension_is_deterministic():
     scene = load_scene_droplet(shape="ellipse", l0=0.5e-3)
     solver = Solver(scene)
     solver.initialise()
-    st = SurfaceTension(solver)
+    st = solver.surface_tension
     a = apply(solver, st)["acc"]
     b = apply(solver, st)["acc"]
     assert np.array_equal(a, b) and np.abs(a).max() > 0
@@ -185,7 +183,7 @@ def test_scene_without_surface_tension_runs_no_surface_tension_stage(tmp_path):
         out = tmp_path / str(on)
         assert run(scene, out, progress=False).status == "finished"
         timed[on] = json.loads((out / "manifest.json").read_text())["stage_seconds"]
-    assert "surface_tension" not in timed[False] and "surface_tension" in timed[True]
+    assert timed[False]["surface_tension"] == 0.0 and timed[True]["surface_tension"] > 0.0
 
 
 # -- physics through the runner ----------------------------------------------------

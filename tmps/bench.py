@@ -40,10 +40,9 @@ import numpy as np
 
 from .outputs.series import read_series
 from .params import parse_assignments
+from .timing import STAGES
 
 ACCURATE = {"l0": min, "dt": min, "courant": min, "cg_tol": min, "dt_max": min}
-STAGES = ("neighbours", "explicit", "surface_tension", "collision", "number_density", "surface", "pressure_build",
-          "pressure_solve", "correction", "output")
 
 
 def add_bench_arguments(p: argparse.ArgumentParser) -> None:
@@ -238,36 +237,39 @@ def compare_solvers(args) -> int:
     """Time one step's pressure solve: our CG (jacobi, ssor) against scipy's CG (and pyamg)."""
     import scipy.sparse.linalg as spla
 
+    from dataclasses import replace
+
     from . import backend
-    from .runner import choose_dt
+    from .pressure_system import PressureSystem
     from .scene import load_scene
     from .stepper import Solver
+    from .timestep import choose_dt
 
     backend.init(threads=None)
     scene = load_scene(args.scene, overrides=parse_assignments(args.set))
     solver = Solver(scene)
     solver.initialise()
     for _ in range(args.steps):
-        solver.step(choose_dt(scene, solver.max_speed()))
-    A_full, b_full = solver.matrix_scipy()
-    s = solver.state
-    unk = (s.kind.to_numpy() <= 1) & (s.surface.to_numpy() == 0)
+        solver.step(choose_dt(scene, solver.last.max_speed))
+    ps = solver.pressure
+    A_full, b_full = ps.scipy()
+    unk = PressureSystem.unknowns(solver.state)
     A, b = A_full[unk][:, unk].tocsr(), b_full[unk]
-    tol = scene.numerics.cg_tol
-    x_keep = s.x.to_numpy()
+    tol = scene.numerics.solver.cg_tol
+    x_keep = ps.p_solve.to_numpy()
     results = []
     for precond in ("jacobi", "ssor"):
-        s.x.fill(0.0)
-        object.__setattr__(solver.num, "precond", precond)
+        ps.settings = replace(ps.settings, precond=precond)
+        ps.p_solve.fill(0.0)
         solver.solve_pressure()  # compile
         times = []
         for _ in range(3):
-            s.x.fill(0.0)
+            ps.p_solve.fill(0.0)
             t0 = time.perf_counter()
-            solver.solve_pressure()
+            info = solver.solve_pressure()
             times.append(time.perf_counter() - t0)
-        results.append((f"tmps {precond}", min(times), solver.last.cg_iterations, solver.last.cg_residual))
-    s.x.from_numpy(x_keep)
+        results.append((f"tmps {precond}", min(times), info.iterations, info.residual))
+    ps.p_solve.from_numpy(x_keep)
     d = A.diagonal()
     M = spla.LinearOperator(A.shape, matvec=lambda v: v / d)
     for name, Mop in (("scipy cg jacobi", M),):

@@ -11,10 +11,10 @@ Lattices (NOTES.md, section III.3)
                particle stands for sqrt(3)/2 l0^2 of area) [our reading]
 
 Walls are regions of solid material.  A lattice point inside a solid becomes
-    a pressure-wall particle (kind 1) if it lies within ``wall_depth`` of an
+    a pressure-wall particle (``WALL``) if it lies within ``wall_depth`` of an
         open lattice point (one inside the fluid-accessible region); these take
         part in the pressure Poisson equation (NOTES.md, method item 8);
-    a dummy particle (kind 2) if it lies within ``wall_depth + dummy_depth``;
+    a dummy particle (``DUMMY``) if it lies within ``wall_depth + dummy_depth``;
         these only complete the number density;
     nothing, deeper than that.
 ``wall_depth`` defaults to the largest pressure radius and ``dummy_depth`` to
@@ -29,8 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-FLUID, WALL, DUMMY = 0, 1, 2
-KIND_NAMES = {FLUID: "fluid", WALL: "wall", DUMMY: "dummy"}
+from .kinds import DUMMY, FLUID, KIND_NAMES, WALL
 LATTICES = ("staggered", "square")
 
 
@@ -129,6 +128,12 @@ class Layout:
     exclude: list = field(default_factory=list)
     open: list = field(default_factory=list)
     solid: list = field(default_factory=list)
+
+    @property
+    def wall_thickness(self) -> float:
+        """Wall material thickness (m) that holds every pressure-wall and dummy
+        layer plus one spacing of margin: the default for tanks and walls."""
+        return (self.wall_depth + self.dummy_depth + 1.0) * self.l0
 
     def build(self) -> ParticleSet:
         shapes = self.fluid + self.open + self.solid

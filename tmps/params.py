@@ -105,7 +105,7 @@ COMMON: dict[str, Param] = {
     "rho": Param(1000.0, "kg/m^3", "fluid density", (1.0, 1.0e5)),
     "nu": Param(1.0e-6, "m^2/s", "kinematic viscosity", (0.0, 10.0)),
     "g": Param(9.81, "m/s^2", "gravity (acts along -y)", (0.0, 1000.0)),
-    # -- kernels and radii (multiples of l0), paper values by default
+    # -- kernels and radii (multiples of l0); the README's method table says which defaults differ from the paper
     "weight": Param("classic", "", "weight function: classic = re/r - 1 (Koshizuka and Oka 1996), paper = 1 - r^2/re^2 (eq. 1)",
                     choices=("paper", "classic")),
     "re_pnd": Param(2.1, "l0", "radius of number density and source term", (1.0, 6.0)),
@@ -214,54 +214,151 @@ class Physics:
     rho: float  # kg/m^3
     nu: float  # m^2/s
     gravity: tuple[float, float]  # m/s^2
-    sigma: float = 0.0  # N/m; 0 = no surface tension stage at all
-    re_st: float = 0.0  # surface-tension search radius, in l0
+    sigma: float = 0.0  # N/m; 0 = no surface-tension stage at all
+
+
+# -- Numerics: small frozen groups, one per concern ---------------------------
+# Each group's fields are filled from the flat parameters named in its FROM
+# mapping (field -> parameter); user-facing radii stay in units of l0.
+
+@dataclass(frozen=True)
+class Radii:
+    """Particle spacing, lattice, weight function and interaction radii (radii in l0)."""
+
+    l0: float  # m
+    lattice: str
+    weight: str
+    re_pnd: float  # l0
+    re_grad: float  # l0
+    re_lap: float  # l0
+    re_visc: float  # l0
+    skin: float  # l0, Verlet skin of the neighbour list
+    re_st: float  # l0, surface-tension partner radius; 0 = no surface tension
+
+    FROM = {"l0": "l0", "lattice": "lattice", "weight": "weight", "re_pnd": "re_pnd", "re_grad": "re_grad",
+            "re_lap": "re_lap", "re_visc": "re_visc", "skin": "skin", "re_st": "re_st"}
+
+
+@dataclass(frozen=True)
+class SurfaceRule:
+    """Free-surface judgement (paper III.4); radii in l0."""
+
+    rule: str
+    beta: float
+    quad_inner: float  # l0
+    quad_outer: float  # l0
+    quad_min: int
+
+    FROM = {"rule": "surface_rule", "beta": "beta", "quad_inner": "quad_inner", "quad_outer": "quad_outer",
+            "quad_min": "quad_min"}
+
+
+@dataclass(frozen=True)
+class PressureEquation:
+    """Source term and stabilisers of the pressure equation (paper eq. 7)."""
+
+    source: str
+    mixed_gamma: float
+    relax: float
+    compressibility: float  # 1/Pa
+    clamp_negative: bool
+
+    FROM = {"source": "source", "mixed_gamma": "mixed_gamma", "relax": "relax",
+            "compressibility": "compressibility", "clamp_negative": "clamp_negative"}
+
+
+@dataclass(frozen=True)
+class LinearSolver:
+    """The preconditioned CG of the pressure solve."""
+
+    precond: str
+    omega: float
+    cg_tol: float
+    cg_max_iter: int
+
+    FROM = {"precond": "precond", "omega": "omega", "cg_tol": "cg_tol", "cg_max_iter": "cg_max_iter"}
+
+
+@dataclass(frozen=True)
+class Collision:
+    """The collision model (a stabiliser)."""
+
+    enabled: bool
+    distance: float  # l0
+    restitution: float
+
+    FROM = {"enabled": "collision", "distance": "collision_distance", "restitution": "restitution"}
+
+
+@dataclass(frozen=True)
+class TimeStep:
+    """A fixed time step or the CFL-adaptive one (``tmps.timestep``)."""
+
+    dt: float | str  # s, or "auto"
+    courant: float
+    dt_max: float  # s
+
+    FROM = {"dt": "dt", "courant": "courant", "dt_max": "dt_max"}
+
+
+@dataclass(frozen=True)
+class OutputCadence:
+    """Simulated-time cadences of the series and the snapshots (s)."""
+
+    series_every: float
+    snapshot_every: float
+
+    FROM = {"series_every": "series_every", "snapshot_every": "snapshot_every"}
+
+
+@dataclass(frozen=True)
+class BackendSettings:
+    """Taichi settings that need their own process (``tmps.backend``)."""
+
+    precision: str
+    threads: int  # 0 = Taichi's default
+
+    FROM = {"precision": "precision", "threads": "threads"}
+
+
+def _group(cls, values: Mapping[str, Any]):
+    return cls(**{f: values[name] for f, name in cls.FROM.items()})
 
 
 @dataclass(frozen=True)
 class Numerics:
-    """Discretisation and solver settings (radii in units of l0)."""
+    """Discretisation and solver settings, one frozen group per concern."""
 
-    l0: float
-    lattice: str
-    weight: str
-    re_pnd: float
-    re_grad: float
-    re_lap: float
-    re_visc: float
-    surface_rule: str
-    beta: float
-    quad_inner: float
-    quad_outer: float
-    quad_min: int
-    source: str
-    mixed_gamma: float
-    relax: float
-    compressibility: float
-    clamp_negative: bool
-    collision: bool
-    collision_distance: float
-    restitution: float
-    cg_tol: float
-    precond: str
-    omega: float
-    cg_max_iter: int
-    skin: float
-    dt: float | str
-    courant: float
-    dt_max: float
+    radii: Radii
+    surface: SurfaceRule
+    pressure: PressureEquation
+    solver: LinearSolver
+    collision: Collision
+    time: TimeStep
+    outputs: OutputCadence
+    backend: BackendSettings
+
+    @property
+    def l0(self) -> float:
+        """Particle spacing (m)."""
+        return self.radii.l0
 
     @property
     def re_max(self) -> float:
-        """Largest interaction radius, in l0 (sizes walls and the neighbour list)."""
-        return max(self.re_pnd, self.re_grad, self.re_lap, self.re_visc, self.quad_outer)
+        """Largest interaction radius, in l0: sizes the wall layers and the neighbour list."""
+        r = self.radii
+        return max(r.re_pnd, r.re_grad, r.re_lap, r.re_visc, self.surface.quad_outer)
 
 
-def physics_from(values: Mapping[str, Any], sigma: float = 0.0, re_st: float = 0.0) -> Physics:
-    return Physics(rho=values["rho"], nu=values["nu"], gravity=(0.0, -values["g"]),
-                   sigma=sigma, re_st=re_st)
+GROUPS = {"radii": Radii, "surface": SurfaceRule, "pressure": PressureEquation, "solver": LinearSolver,
+          "collision": Collision, "time": TimeStep, "outputs": OutputCadence, "backend": BackendSettings}
 
 
-def numerics_from(values: Mapping[str, Any]) -> Numerics:
-    names = Numerics.__dataclass_fields__.keys()
-    return Numerics(**{k: values[k] for k in names})
+def physics_from(values: Mapping[str, Any], sigma: float = 0.0) -> Physics:
+    return Physics(rho=values["rho"], nu=values["nu"], gravity=(0.0, -values["g"]), sigma=sigma)
+
+
+def numerics_from(values: Mapping[str, Any], re_st: float = 0.0) -> Numerics:
+    """The groups from resolved flat values; ``re_st`` (l0) is 0 without surface tension."""
+    values = dict(values, re_st=re_st)
+    return Numerics(**{name: _group(cls, values) for name, cls in GROUPS.items()})

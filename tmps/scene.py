@@ -20,8 +20,8 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from . import geometry
 from .geometry import Box, Layout, ParticleSet
+from .kinds import FLUID
 from .params import Numerics, ParameterError, Physics, numerics_from, physics_from, resolve
 
 
@@ -40,12 +40,13 @@ class Scene:
     numerics: Numerics
     domain: Box  # particles leaving it are deactivated
     t_end: float  # s
-    series_every: float  # s
-    snapshot_every: float  # s
     u_ref: float = 0.0  # m/s, velocity scale of the flow: floor of u_max in the Courant limit
     observables: Callable[[dict], dict] | None = None  # host state -> {column: value}
     probes: list = field(default_factory=list)  # observables.PressureProbe / LevelProbe: one column each
     exact_pressure: Callable[[np.ndarray], np.ndarray] | None = None  # pos (N,2) -> Pa
+    predictions: dict[str, float] = field(default_factory=dict)  # the scene's analytic answers, SI, unit in the name
+    # (series, reference series) -> {"error": relative error, ...}: what ``tmps bench`` reports for this scene
+    error_metric: Callable[[dict, dict], dict] | None = None
     info: dict[str, Any] = field(default_factory=dict)  # derived geometry etc. for the manifest
 
 
@@ -57,8 +58,7 @@ def layout_for(p: SimpleNamespace) -> Layout:
     larger radius (viscosity, quadrant annulus) of the fluid next to the wall.
     """
     wall_depth = max(p.re_grad, p.re_lap)
-    re_max = max(p.re_pnd, p.re_grad, p.re_lap, p.re_visc, p.quad_outer)
-    dummy_depth = max(p.re_pnd, re_max - wall_depth)
+    dummy_depth = max(p.re_pnd, numerics_from(vars(p)).re_max - wall_depth)
     return Layout(l0=p.l0, lattice=p.lattice, wall_depth=wall_depth, dummy_depth=dummy_depth)
 
 
@@ -72,9 +72,8 @@ def make_scene(name: str, values: Mapping[str, Any], particles: ParticleSet, dom
     sigma, re_st = (values["sigma"], values["re_st"]) if st else (0.0, 0.0)
     return Scene(
         name=name, values=dict(values), particles=particles,
-        physics=physics_from(values, sigma=sigma, re_st=re_st), numerics=numerics_from(values),
-        domain=domain, t_end=values["t_end"], series_every=values["series_every"],
-        snapshot_every=values["snapshot_every"], **kwargs)
+        physics=physics_from(values, sigma=sigma), numerics=numerics_from(values, re_st=re_st),
+        domain=domain, t_end=values["t_end"], **kwargs)
 
 
 def load_module(path: str | Path) -> ModuleType:
@@ -117,12 +116,16 @@ def load_scene(path_or_module, preset: str | None = None,
 
 
 def check_scene(scene: Scene) -> None:
-    """Geometry checks that hold for every scene."""
+    """Checks that hold for every scene (before any Taichi work)."""
+    num = scene.numerics
+    if scene.physics.sigma > 0 and not 0.0 < num.radii.re_st <= num.re_max:
+        raise ParameterError(f"parameter 're_st' = {num.radii.re_st}: must be in (0, re_max = {num.re_max:g}] l0, "
+                             "the largest interaction radius (the neighbour list covers no more)")
     counts = scene.particles.counts()
     if counts["fluid"] == 0:
         raise GeometryError("the scene has no fluid particles (check the fluid region and l0)")
     pos = scene.particles.pos
-    fluid = pos[scene.particles.kind == geometry.FLUID]
+    fluid = pos[scene.particles.kind == FLUID]
     d = scene.domain
     if np.any(fluid[:, 0] < d.x0) or np.any(fluid[:, 0] > d.x1) or np.any(fluid[:, 1] < d.y0) \
             or np.any(fluid[:, 1] > d.y1):

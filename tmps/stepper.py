@@ -1,186 +1,147 @@
-"""The MPS time step: the numbered algorithm, one named kernel per stage.
+"""The MPS time step: the numbered algorithm, one named stage each.
 
-    1 neighbour search       Verlet list at x^n (rebuilt when needed)
-    2 explicit forces        viscosity, gravity, surface tension -> u*, x*
-      (collision model)      optional stabiliser on u*, x*
-    3 number density         n* at x*                              (eq. 2)
-    4 free-surface judgement density / quadrant rule              (III.4)
-    5 pressure equation      source, operator, PCG solve           (eq. 7)
-    6 correction             pressure gradient -> u^{n+1}, x^{n+1} (eq. 4)
-    7 health                 non-finite values                     (runner)
+    1  neighbours        Verlet list at x^n (rebuilt when a particle moved skin/2)
+    2  explicit          viscosity and gravity -> acceleration      (eqs. 3, 5)
+    2a surface tension   + surface-tension acceleration (scenes with sigma > 0;
+                         uses the surface flags of the previous step's stage 4)
+    2b prediction        u* = u + dt a,  x* = x + dt u*
+    2c neighbours        list at x* (collision model only)
+    2d collision         stabiliser on u*, x* (``collision``)
+    3a neighbours        list at x* (after the collision moved particles)
+    3  number density    n* at x*                                   (eq. 2)
+    4  free surface      density / quadrant rule                    (III.4)
+    5  pressure          source, assembly, Dirichlet set, PCG solve (eq. 7)
+    6  correction        pressure gradient -> u^{n+1}, x^{n+1}      (eq. 4)
+    7  boundary, health  fluid that left the domain is deactivated; the
+                         health figures of ``StepStats``
 
-Derived constants (n0, lambda and the coefficients built from them) are
-computed once on the host in ``Constants``.
+Every derived constant is computed once on the host (``Constants``); the
+pressure equation's storage and steps are ``PressureSystem``'s; the health
+policy that reads ``StepStats`` is ``tmps.health``'s.
 """
 
 from __future__ import annotations
 
-import time
-from collections import defaultdict
-from contextlib import contextmanager
 from dataclasses import dataclass
 
-import numpy as np
 import taichi as ti
 
-from .kernels import collision, correction, density, diagnostics, explicit, linsolve, neighbours, pressure, surface
-from .kernels.weight import WEIGHTS, lattice_constants
+from .constants import Constants
+from .kernels import collision, correction, density, diagnostics, explicit, neighbours, surface
+from .kernels.weight import WEIGHTS
 from .particles import ParticleState
+from .pressure_system import PressureSystem, SolveInfo
 from .scene import Scene
-
-DIM = 2
+from .timing import StageTimer
 
 
 @dataclass(frozen=True)
-class Constants:
-    """Host-side derived constants (SI), one comment each."""
+class StepStats:
+    """What one step did, for the time-step control, the health policy and series.csv."""
 
-    n0_pnd: float  # n0 at re_pnd: reference of the source term and the density surface rule
-    n0_grad: float  # n0 at re_grad: normalises the pressure gradient (eq. 4)
-    c_lap: float  # 2d/(lambda n0) at re_lap (1/m^2): PPE Laplacian coefficient (eq. 5)
-    c_visc: float  # nu 2d/(lambda n0) at re_visc (1/s): viscosity coefficient
-    re_pnd: float  # m
-    re_grad: float  # m
-    re_lap: float  # m
-    re_visc: float  # m
-    r_list: float  # m, neighbour-list radius = (re_max + skin) l0
-
-    @classmethod
-    def from_scene(cls, scene: Scene) -> "Constants":
-        num, l0 = scene.numerics, scene.numerics.l0
-        lc = lambda re: lattice_constants(num.lattice, l0, re, num.weight)  # noqa: E731
-        pnd, grad, lap, visc = lc(num.re_pnd), lc(num.re_grad), lc(num.re_lap), lc(num.re_visc)
-        return cls(
-            n0_pnd=pnd.n0, n0_grad=grad.n0,
-            c_lap=2 * DIM / (lap.lam * lap.n0),
-            c_visc=scene.physics.nu * 2 * DIM / (visc.lam * visc.n0),
-            re_pnd=pnd.re, re_grad=grad.re, re_lap=lap.re, re_visc=visc.re,
-            r_list=(num.re_max + num.skin) * l0,
-        )
-
-
-@dataclass
-class StepInfo:
     cg_iterations: int = 0
-    cg_residual: float = 0.0
-    cg_initial: float = 0.0  # ||b - A x0|| / ||b|| of the warm start
-
-
-class StageTimer:
-    """Wall time per stage (s), accumulated; ``ti.sync`` makes GPU timings honest."""
-
-    def __init__(self, enabled: bool = True):
-        self.enabled = enabled
-        self.total = defaultdict(float)
-
-    @contextmanager
-    def __call__(self, name: str):
-        if not self.enabled:
-            yield
-            return
-        t0 = time.perf_counter()
-        yield
-        ti.sync()
-        self.total[name] += time.perf_counter() - t0
+    cg_residual: float = 0.0  # true relative residual of the pressure solve
+    left_domain: int = 0  # fluid particles deactivated in this step (stage 7)
+    nonfinite: int = 0  # active particles with a NaN or inf in position, velocity or pressure
+    max_speed: float = 0.0  # m/s, over fluid particles at the end of the step
+    max_density_ratio: float = 0.0  # max n*/n0 over fluid particles (stage 3)
 
 
 class Solver:
-    """Particle state, neighbour list and pressure-equation storage of one scene."""
+    """Particle state, neighbour list, pressure system and stages of one scene."""
 
-    def __init__(self, scene: Scene, surface_tension=None, timer: StageTimer | None = None):
+    def __init__(self, scene: Scene, timer: StageTimer | None = None):
         self.scene = scene
         self.num = scene.numerics
         self.phys = scene.physics
-        self.k = Constants.from_scene(scene)
-        self.wk = WEIGHTS[self.num.weight]
-        self.rule = surface.RULES[self.num.surface_rule]
+        self.const = Constants.from_scene(scene)
+        self.wk = WEIGHTS[self.num.radii.weight]
+        self.rule = surface.RULES[self.num.surface.rule]
         self.timer = timer or StageTimer()
         self.state = ParticleState(scene.particles)
-        n = self.state.n
-        d = scene.domain
-        pad = 2.0 * self.k.r_list
+        c, d = self.const, scene.domain
+        pad = 2.0 * c.r_list
         self.nl = neighbours.NeighbourList(
-            n, self.k.r_list, self.num.skin * self.num.l0,
+            self.state.count, c.r_list, c.skin,
             origin=(d.x0 - pad, d.y0 - pad), extent=(d.x1 - d.x0 + 2 * pad, d.y1 - d.y0 + 2 * pad))
-        # pressure equation storage (f64 always)
-        self.b = ti.field(ti.f64, n)
-        self.diag = ti.field(ti.f64, n)
-        self.cg = [ti.field(ti.f64, n) for _ in range(6)]  # r, z, d, q, and xh, t for SSOR
-        self.a_len = ti.field(ti.i32, n)  # off-diagonals of row i, stored in its neighbour-list slots
-        self.a_lo = ti.field(ti.i32, n)  # ... of which the first a_lo[i] have j < i
-        self._alloc_matrix()
-        self.info = ti.field(ti.f64, 4)
-        self.surface_tension = surface_tension  # None: the stage does not exist
-        self.last = StepInfo()
+        self.pressure = PressureSystem(self.state.count, self.nl, c, self.wk, self.num.pressure, self.num.solver)
+        self.surface_tension = None  # stage 2a exists only where the scene has surface tension
+        if self.phys.sigma > 0:
+            from .surface_tension import SurfaceTension
 
-    def _alloc_matrix(self) -> None:
-        self.a_capacity = self.nl.capacity
-        self.a_col = ti.field(ti.i32, self.a_capacity)
-        self.a_val = ti.field(ti.f64, self.a_capacity)
+            self.surface_tension = SurfaceTension(self.state.count, c, self.phys.sigma, self.num.radii.re_st,
+                                                  self.num.l0, self.wk)
+        self.last = StepStats()
+        # the domain box widened by half a spacing: a fluid particle outside no longer touches it
+        h = 0.5 * self.num.l0
+        self._inside_lo, self._inside_hi = ti.math.vec2(d.x0 - h, d.y0 - h), ti.math.vec2(d.x1 + h, d.y1 + h)
 
     # -- stages -----------------------------------------------------------
-    def neighbour_search(self) -> None:
-        s = self.state
-        self.nl.update(s.pos, s.kind)
+    def refresh_neighbours(self) -> None:
+        """Stages 1, 2c, 3a: rebuild the list if a particle moved more than skin/2 since its build."""
+        self.nl.update(self.state.pos, self.state.kind)
 
-    def explicit_forces(self, dt: float) -> None:
-        s, nl, k = self.state, self.nl, self.k
-        explicit.explicit_acceleration(s.pos, s.vel, s.kind, nl.start, nl.nbr, k.re_visc, self.wk, k.c_visc,
+    def explicit_acceleration(self) -> None:
+        """Stage 2: acc = nu <lap u> + g (viscosity, eq. 5 applied to u; gravity)."""
+        s, nl, c = self.state, self.nl, self.const
+        explicit.explicit_acceleration(s.pos, s.vel, s.kind, nl.start, nl.nbr, c.r_visc, self.wk, c.c_visc,
                                        ti.math.vec2(*self.phys.gravity), s.acc)
-        if self.surface_tension is not None:
-            with self.timer("surface_tension"):
-                self.surface_tension.add_acceleration(self)
+
+    def add_surface_tension(self) -> None:
+        """Stage 2a: acc += the surface-tension stage's acceleration (paper III.2)."""
+        st = self.surface_tension
+        st.compute(self.state, self.nl)
+        explicit.add_acceleration(self.state.kind, st.acc, self.state.acc)
+
+    def predict(self, dt: float) -> None:
+        """Stage 2b: u* = u + dt acc, x* = x + dt u*."""
+        s = self.state
         explicit.predict(s.pos, s.vel, s.kind, s.acc, dt)
 
-    def collisions(self, dt: float) -> None:
-        s, nl = self.state, self.nl
-        collision.collision_velocity(s.pos, s.vel, s.kind, nl.start, nl.nbr,
-                                     self.num.collision_distance * self.num.l0, self.num.restitution, s.dvel)
+    def collide(self, dt: float) -> None:
+        """Stage 2d: the collision model's velocity change, applied to u* and x*."""
+        s, nl, coll = self.state, self.nl, self.num.collision
+        collision.collision_velocity(s.pos, s.vel, s.kind, nl.start, nl.nbr, self.const.r_col, coll.restitution,
+                                     s.dvel)
         correction.apply_velocity_change(s.pos, s.vel, s.kind, s.dvel, dt)
 
     def number_density(self) -> None:
+        """Stage 3: n* (eq. 2) at r_pnd."""
         s, nl = self.state, self.nl
-        density.number_density(s.pos, s.kind, nl.start, nl.nbr, self.k.re_pnd, self.wk, s.nd)
+        density.number_density(s.pos, s.kind, nl.start, nl.nbr, self.const.r_pnd, self.wk, s.pnd)
 
     def judge_surface(self) -> None:
-        s, nl, num = self.state, self.nl, self.num
-        surface.judge_surface(s.pos, s.kind, s.nd, nl.start, nl.nbr, self.k.n0_pnd, num.beta,
-                              num.quad_inner * num.l0, num.quad_outer * num.l0, num.quad_min, self.rule, s.surface)
+        """Stage 4: the surface flags (paper III.4)."""
+        s, nl, c, rule = self.state, self.nl, self.const, self.num.surface
+        surface.judge_surface(s.pos, s.kind, s.pnd, nl.start, nl.nbr, c.n0_pnd, rule.beta, c.r_quad_inner,
+                              c.r_quad_outer, rule.quad_min, self.rule, s.surface)
 
     def build_pressure_equation(self, dt: float) -> None:
-        s, nl, k, num = self.state, self.nl, self.k, self.num
-        rho = self.phys.rho
-        if num.source == "mixed":
-            pressure.velocity_divergence(s.pos, s.vel, s.kind, nl.start, nl.nbr, k.re_grad, self.wk,
-                                         DIM / k.n0_grad, s.div)
-            coef_pnd, coef_div = num.mixed_gamma * rho / dt**2, (1.0 - num.mixed_gamma) * rho / dt
-        else:
-            coef_pnd, coef_div = num.relax * rho / dt**2, 0.0
-        pressure.source_term(s.kind, s.surface, s.nd, s.div, k.n0_pnd, coef_pnd, coef_div, self.b)
-        if self.a_capacity != nl.capacity:  # the neighbour list grew
-            self._alloc_matrix()
-        pressure.fill_matrix(s.pos, s.kind, s.surface, nl.start, nl.nbr, k.re_lap, self.wk, k.c_lap,
-                             num.compressibility * rho / dt**2, self.a_lo, self.a_len, self.a_col, self.a_val,
-                             self.diag)
-        pressure.mask_unknowns(s.kind, s.surface, s.x)
+        """Stages 5a-5c: source, assembly, Dirichlet set."""
+        self.pressure.source(self.state, dt)
+        self.pressure.assemble(self.state, dt)
+        self.pressure.apply_dirichlet(self.state)
 
-    def solve_pressure(self) -> None:
-        s, num = self.state, self.num
-        r, z, d, q, xh, t = self.cg
-        A = (self.nl.start, self.a_lo, self.a_len, self.a_col, self.a_val, self.diag)
-        if num.precond == "ssor":
-            linsolve.pcg_ssor(*A, self.b, s.x, xh, r, z, d, q, t, num.cg_tol, num.cg_max_iter, num.omega, self.info)
-        else:
-            linsolve.pcg_jacobi(*A[:1], *A[2:], self.b, s.x, r, z, d, q, num.cg_tol, num.cg_max_iter, self.info)
-        pressure.store_pressure(s.x, s.kind, int(num.clamp_negative), s.p)
-        info = self.info.to_numpy()
-        self.last = StepInfo(cg_iterations=int(info[0]), cg_residual=float(info[1]), cg_initial=float(info[3]))
+    def solve_pressure(self) -> SolveInfo:
+        """Stage 5d: the PCG solve; p is stored into the particle state."""
+        return self.pressure.solve(self.state)
 
     def correct(self, dt: float) -> None:
-        s, nl, k = self.state, self.nl, self.k
-        correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, k.re_grad, self.wk,
-                                     dt / self.phys.rho * DIM / k.n0_grad, s.dvel)
+        """Stage 6: u^{n+1} = u* - (dt/rho) <grad p>, x^{n+1} = x* + dt (u^{n+1} - u*) (eq. 4)."""
+        s, nl, c = self.state, self.nl, self.const
+        correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, c.r_grad, self.wk,
+                                     c.gradient_coefficient(dt), s.dvel)
         correction.apply_velocity_change(s.pos, s.vel, s.kind, s.dvel, dt)
+
+    def boundary_and_health(self, solve: SolveInfo) -> StepStats:
+        """Stage 7: count non-finite particles, deactivate fluid that left the domain, and
+        take the health figures (the policy is ``tmps.health``'s)."""
+        s = self.state
+        nonfinite = int(diagnostics.count_nonfinite(s.pos, s.vel, s.p, s.kind))
+        left = int(diagnostics.deactivate_outside(s.pos, s.kind, self._inside_lo, self._inside_hi))
+        return StepStats(cg_iterations=solve.iterations, cg_residual=solve.residual, left_domain=left,
+                         nonfinite=nonfinite, max_speed=self.max_speed(),
+                         max_density_ratio=float(diagnostics.max_fluid_density(s.pnd, s.kind)) / self.const.n0_pnd)
 
     # -- the step ---------------------------------------------------------
     def initialise(self) -> None:
@@ -188,60 +149,60 @@ class Solver:
         self.nl.build(self.state.pos, self.state.kind)
         self.number_density()
         self.judge_surface()
+        self.last = StepStats(max_speed=self.max_speed())
 
-    def step(self, dt: float) -> StepInfo:
-        """Advance the particle state by dt (s)."""
+    def step(self, dt: float) -> StepStats:
+        """Advance the particle state by dt (s): the numbered algorithm of the module docstring."""
         T = self.timer
-        with T("neighbours"):  # 1 neighbour search at x^n
-            self.neighbour_search()
-        with T("explicit"):  # 2 explicit forces -> u*, x*
-            self.explicit_forces(dt)
-        if self.num.collision:
-            with T("neighbours"):
-                self.neighbour_search()
-            with T("collision"):
-                self.collisions(dt)
-        with T("neighbours"):
-            self.neighbour_search()
-        with T("number_density"):  # 3 number density n* at x*
+        with T("neighbours"):  # 1 list at x^n
+            self.refresh_neighbours()
+        with T("explicit"):  # 2 viscosity and gravity
+            self.explicit_acceleration()
+        if self.surface_tension is not None:
+            with T("surface_tension"):  # 2a surface tension (previous step's surface flags)
+                self.add_surface_tension()
+        with T("explicit"):  # 2b prediction u*, x*
+            self.predict(dt)
+        if self.num.collision.enabled:
+            with T("neighbours"):  # 2c list at x*
+                self.refresh_neighbours()
+            with T("collision"):  # 2d collision model
+                self.collide(dt)
+        with T("neighbours"):  # 3a list at x* (after any collision)
+            self.refresh_neighbours()
+        with T("number_density"):  # 3 n* at x*
             self.number_density()
         with T("surface"):  # 4 free-surface judgement
             self.judge_surface()
-        with T("pressure_build"):  # 5 pressure equation: source, operator
+        with T("pressure_build"):  # 5a-c source, assembly, Dirichlet set
             self.build_pressure_equation(dt)
-        with T("pressure_solve"):  # 5 ... solve
-            self.solve_pressure()
+        with T("pressure_solve"):  # 5d PCG
+            solve = self.solve_pressure()
         with T("correction"):  # 6 pressure gradient -> u^{n+1}, x^{n+1}
             self.correct(dt)
+        with T("boundary"):  # 7 deactivation, health figures
+            self.last = self.boundary_and_health(solve)
         return self.last
+
+    # -- state for checkpoints --------------------------------------------
+    def dump_state(self) -> dict:
+        """Everything the solver needs to continue bit for bit: particle state, the
+        pressure warm start, the neighbour list and the last step's figures."""
+        return dict(self.state.host(), p_solve=self.pressure.p_solve.to_numpy(), **self.nl.dump(),
+                    cg_iterations=self.last.cg_iterations, cg_residual=self.last.cg_residual)
+
+    def restore_state(self, data: dict) -> None:
+        """Inverse of ``dump_state``."""
+        if data["pos"].shape[0] != self.state.count:
+            raise ValueError("the checkpoint does not match this scene (particle count differs); "
+                             "resume with the same scene, preset and parameters")
+        self.state.load(data)
+        self.pressure.p_solve.from_numpy(data["p_solve"].astype("float64"))
+        self.nl.restore(data)
+        self.last = StepStats(cg_iterations=int(data["cg_iterations"]), cg_residual=float(data["cg_residual"]),
+                              max_speed=self.max_speed())
 
     # -- diagnostics ------------------------------------------------------
     def max_speed(self) -> float:
+        """max |u| over fluid particles (m/s)."""
         return float(diagnostics.max_fluid_speed(self.state.vel, self.state.kind))
-
-    def max_density_ratio(self) -> float:
-        """max n*/n0 over fluid particles (clustering indicator)."""
-        return float(diagnostics.max_fluid_density(self.state.nd, self.state.kind)) / self.k.n0_pnd
-
-    def deactivate_outside(self) -> int:
-        """Make fluid particles whose centre is more than l0/2 outside the scene's
-        domain ghosts (their disc no longer touches it); returns how many."""
-        d, h = self.scene.domain, 0.5 * self.num.l0
-        return int(diagnostics.deactivate_outside(self.state.pos, self.state.kind, ti.math.vec2(d.x0 - h, d.y0 - h),
-                                                  ti.math.vec2(d.x1 + h, d.y1 + h)))
-
-    def count_nonfinite(self) -> int:
-        s = self.state
-        return int(diagnostics.count_nonfinite(s.pos, s.vel, s.p, s.kind))
-
-    def matrix_scipy(self):
-        """The current pressure matrix as scipy CSR over all particle indices (tests, benchmarks)."""
-        import scipy.sparse as sp
-
-        n = self.state.n
-        start, length = self.nl.start.to_numpy()[:n], self.a_len.to_numpy()
-        slots = np.concatenate([np.arange(a, a + m) for a, m in zip(start, length)]).astype(np.int64)
-        col, val = self.a_col.to_numpy()[slots], self.a_val.to_numpy()[slots]
-        rows = np.repeat(np.arange(n), length)
-        off = sp.csr_matrix((val, (rows, col)), shape=(n, n))
-        return (off + sp.diags(self.diag.to_numpy())).tocsr(), self.b.to_numpy()

@@ -11,7 +11,7 @@ and x_i moves by dt du_i (applied by correction.apply_velocity_change).
 
 import taichi as ti
 
-FLUID = 0
+from ..kinds import FLUID
 
 
 @ti.kernel

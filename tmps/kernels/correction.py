@@ -11,7 +11,7 @@ import taichi as ti
 
 from .weight import w
 
-FLUID, DUMMY = 0, 2
+from ..kinds import DUMMY, FLUID
 
 
 @ti.kernel

@@ -8,13 +8,13 @@ import taichi as ti
 
 from .weight import w
 
-FLUID, WALL = 0, 1
+from ..kinds import FLUID, WALL
 
 
 @ti.kernel
 def number_density(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(),
                    re: float, wk: ti.template(), nd: ti.template()):
-    """nd[i] = sum_j w(r_ij, re) (eq. 2); 0 for dummy and ghost particles."""
+    """nd[i] = sum_j w(r_ij, re) (eq. 2); 0 for dummy and deactivated particles."""
     for i in pos:
         s = 0.0
         if kind[i] == FLUID or kind[i] == WALL:

@@ -6,7 +6,7 @@ results are deterministic whatever the thread count.
 
 import taichi as ti
 
-FLUID, GHOST = 0, 3
+from ..kinds import DEACTIVATED, FLUID
 
 
 @ti.kernel
@@ -24,7 +24,7 @@ def count_nonfinite(pos: ti.template(), vel: ti.template(), p: ti.template(), ki
     """Number of active particles with a NaN or inf in position, velocity or pressure."""
     n = 0
     for i in pos:
-        if kind[i] != GHOST:
+        if kind[i] != DEACTIVATED:
             s = pos[i].sum() + vel[i].sum() + p[i]
             bad = ti.math.isnan(s) or ti.math.isinf(s)
             n += ti.cast(bad, ti.i32)
@@ -43,12 +43,12 @@ def max_fluid_density(nd: ti.template(), kind: ti.template()) -> float:
 
 @ti.kernel
 def deactivate_outside(pos: ti.template(), kind: ti.template(), lo: ti.math.vec2, hi: ti.math.vec2) -> ti.i32:
-    """Fluid particles outside the box [lo, hi] (m) become ghosts; returns how many (integer count)."""
+    """Fluid particles outside the box [lo, hi] (m) become DEACTIVATED; returns how many (integer count)."""
     n = 0
     for i in pos:
         if kind[i] == FLUID:
             x = pos[i]
             if x[0] < lo[0] or x[0] > hi[0] or x[1] < lo[1] or x[1] > hi[1]:
-                kind[i] = GHOST
+                kind[i] = DEACTIVATED
                 n += 1
     return n

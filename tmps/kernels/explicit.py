@@ -11,7 +11,7 @@ import taichi as ti
 
 from .weight import w
 
-FLUID = 0
+from ..kinds import FLUID
 
 
 @ti.kernel
@@ -32,11 +32,11 @@ def explicit_acceleration(pos: ti.template(), vel: ti.template(), kind: ti.templ
 
 
 @ti.kernel
-def add_force(kind: ti.template(), force: ti.template(), acc: ti.template()):
-    """acc_i += f_i (an external acceleration field, e.g. surface tension, eq. 6)."""
+def add_acceleration(kind: ti.template(), extra: ti.template(), acc: ti.template()):
+    """acc_i += extra_i (m/s^2) for fluid particles: a force stage's output, e.g. surface tension (eq. 6)."""
     for i in acc:
         if kind[i] == FLUID:
-            acc[i] += force[i]
+            acc[i] += extra[i]
 
 
 @ti.kernel

@@ -21,7 +21,7 @@ import taichi as ti
 
 from .. import backend
 
-FLUID, WALL, DUMMY, GHOST = 0, 1, 2, 3
+from ..kinds import DEACTIVATED, FLUID, WALL
 
 
 @ti.func
@@ -41,7 +41,7 @@ def bin_particles(pos: ti.template(), kind: ti.template(), origin: ti.math.vec2,
         for c in range(nx * ny + 1):
             cell_start[c] = 0
         for i in range(pos.shape[0]):
-            if kind[i] != GHOST:
+            if kind[i] != DEACTIVATED:
                 cx, cy = cell_xy(pos[i], origin, inv_h, nx, ny)
                 cell_start[cy * nx + cx + 1] += 1
         for c in range(nx * ny):
@@ -51,7 +51,7 @@ def bin_particles(pos: ti.template(), kind: ti.template(), origin: ti.math.vec2,
             c = nx * ny - m
             cell_start[c] = cell_start[c - 1]
         for i in range(pos.shape[0]):
-            if kind[i] != GHOST:
+            if kind[i] != DEACTIVATED:
                 cx, cy = cell_xy(pos[i], origin, inv_h, nx, ny)
                 c = cy * nx + cx + 1
                 cell_ids[cell_start[c]] = i
@@ -121,7 +121,7 @@ def max_displacement(pos: ti.template(), pos_ref: ti.template(), kind: ti.templa
     """Largest distance (m) any active particle moved since the last build."""
     d2 = 0.0
     for i in pos:
-        if kind[i] != GHOST:
+        if kind[i] != DEACTIVATED:
             x = pos[i] - pos_ref[i]
             ti.atomic_max(d2, x.dot(x))  # max is order-independent: deterministic
     return ti.sqrt(d2)

@@ -29,7 +29,7 @@ import taichi as ti
 
 from .weight import w
 
-FLUID, WALL, DUMMY, GHOST = 0, 1, 2, 3
+from ..kinds import DUMMY, FLUID, WALL
 
 
 @ti.func
@@ -118,7 +118,7 @@ def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(),
 
 @ti.kernel
 def mask_unknowns(kind: ti.template(), surface: ti.template(), x: ti.template()):
-    """x_i = 0 where i is not an unknown (Dirichlet p = 0, dummies, ghosts)."""
+    """x_i = 0 where i is not an unknown (Dirichlet p = 0, dummies, deactivated particles)."""
     for i in x:
         if not is_unknown(kind, surface, i):
             x[i] = 0.0

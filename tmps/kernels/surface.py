@@ -15,7 +15,7 @@ deep wall particle always looks half empty.
 
 import taichi as ti
 
-FLUID, WALL = 0, 1
+from ..kinds import FLUID, WALL
 RULES = {"and": 0, "density": 1, "quadrant": 2}
 
 

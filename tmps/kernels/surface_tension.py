@@ -55,7 +55,7 @@ import taichi as ti
 
 from .weight import w
 
-FLUID, WALL, GHOST = 0, 1, 3
+from ..kinds import DEACTIVATED, FLUID, WALL
 COS_CONE = 0.7071067811865476  # cos 45 deg: half-angle of the outer-layer scan cone
 
 
@@ -111,7 +111,7 @@ def outer_layer(pos: ti.template(), kind: ti.template(), surface: ti.template(),
                 j = nbr[k]
                 x_ij = pos[j] - pos[i]
                 r_ij = x_ij.norm()
-                if kind[j] != GHOST and r_ij > 0.0:
+                if kind[j] != DEACTIVATED and r_ij > 0.0:
                     g += x_ij * (w(r_ij, re_n, wk) / r_ij)
             g_norm = g.norm()
             if g_norm > 0.0:
@@ -121,7 +121,7 @@ def outer_layer(pos: ti.template(), kind: ti.template(), surface: ti.template(),
                     j = nbr[k]
                     x_ij = pos[j] - pos[i]
                     r_ij = x_ij.norm()
-                    if kind[j] != GHOST and r_ij < r_cone and x_ij.dot(n_out) > COS_CONE * r_ij:
+                    if kind[j] != DEACTIVATED and r_ij < r_cone and x_ij.dot(n_out) > COS_CONE * r_ij:
                         flag = 0
                 if flag == 1:
                     unit = n_out
@@ -198,12 +198,12 @@ def spread_weights(pos: ti.template(), kind: ti.template(), start: ti.template()
 @ti.kernel
 def spread_force(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(),
                  force: ti.template(), normal: ti.template(), wsum: ti.template(), r_s: float, cos_in: float,
-                 inv_mass: float, acc: ti.template(), st_acc: ti.template()):
-    """acc_j += st_acc_j = sum_i force_i w_s(r_ij) / (wsum_i rho A_cell) over i = j and i beneath-related.
+                 inv_mass: float, st_acc: ti.template()):
+    """st_acc_j = sum_i force_i w_s(r_ij) / (wsum_i rho A_cell) over i = j and i beneath-related (m/s^2).
 
     Gathers, for every fluid particle j, its own share (weight 1) and the
     shares of the neighbours i it lies beneath.  inv_mass = 1/(rho A_cell)
-    (m/kg, per unit depth); st_acc (m/s^2) keeps the added acceleration."""
+    (m/kg, per unit depth)."""
     for j in pos:
         a = ti.Vector([0.0, 0.0])
         if kind[j] == FLUID:
@@ -217,5 +217,4 @@ def spread_force(pos: ti.template(), kind: ti.template(), start: ti.template(), 
                     if beneath(x_ij, r_ij, normal[i], cos_in):
                         a += force[i] * (w_spread(r_ij, r_s) / wsum[i])
             a *= inv_mass
-            acc[j] += a
         st_acc[j] = a

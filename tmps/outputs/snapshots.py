@@ -1,8 +1,9 @@
 """``snapshots/snap_NNNNNN.npz``: the particle state at output times.
 
 Arrays: ``t`` (s), ``step``, ``pos`` (N, 2) m, ``vel`` (N, 2) m/s, ``p`` (N,) Pa,
-``n`` (N,) number density, ``kind`` (N,) int8 (0 fluid, 1 pressure wall,
-2 dummy, 3 ghost = deactivated), ``surface`` (N,) bool, ``l0`` (m).
+``n`` (N,) number density n* (paper eq. 2; ``ParticleState.pnd``), ``kind``
+(N,) int8 (``tmps.kinds.ParticleKind``: 0 fluid, 1 pressure wall, 2 dummy,
+3 deactivated), ``surface`` (N,) bool, ``l0`` (m).
 Written atomically, numbered in time order.
 """
 

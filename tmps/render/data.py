@@ -17,8 +17,7 @@ from ..outputs.series import read_series  # noqa: F401  (re-exported for the ren
 from ..outputs.snapshots import list_snapshots  # noqa: F401
 from ..outputs.snapshots import load_snapshot as _load_snapshot
 
-#: Particle kinds as stored in the ``kind`` array (3: ghost, a deactivated particle, never drawn).
-FLUID, WALL, DUMMY, GHOST = 0, 1, 2, 3
+from ..kinds import DEACTIVATED, DUMMY, FLUID, WALL  # noqa: F401  (re-exported for the render modules)
 
 Domain = Tuple[Tuple[float, float], Tuple[float, float]]
 
@@ -78,7 +77,7 @@ def domain_from_manifest(manifest: Mapping) -> Optional[Domain]:
 def domain_from_particles(pos: np.ndarray, kind: Optional[np.ndarray], l0: float) -> Domain:
     """Return the bounding box (m) of the fluid, wall and dummy particles, padded by one l0 on every side.
 
-    Ghost particles (kind 3) and non-finite positions are ignored. In a closed
+    Deactivated particles and non-finite positions are ignored. In a closed
     tank the walls bound the fluid, so the box is the same for every frame;
     where fluid can leave the walls' box, pass a fixed domain (the manifest's) instead.
     """

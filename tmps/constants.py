@@ -1,0 +1,78 @@
+"""Derived constants, built once on the host from a scene (SI units).
+
+Radii the user gives in l0 (``re_*``) become metres here (``r_*``); n0 and
+lambda come from the perfect initial lattice (``kernels.weight``).  The
+coefficients that depend on the time step are methods, so every kernel
+receives a value computed in one place.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .geometry import cell_area
+from .kernels.weight import lattice_constants
+from .scene import Scene
+
+DIM = 2  # spatial dimensions
+
+
+@dataclass(frozen=True)
+class Constants:
+    """Host-side derived constants of one scene, one comment each."""
+
+    r_pnd: float  # m, number density and source term radius
+    r_grad: float  # m, pressure gradient (and velocity divergence) radius
+    r_lap: float  # m, pressure Laplacian radius
+    r_visc: float  # m, viscosity Laplacian radius
+    r_list: float  # m, neighbour-list radius = (re_max + skin) l0
+    r_col: float  # m, collision distance
+    skin: float  # m, Verlet skin of the neighbour list
+    n0_pnd: float  # n0 at r_pnd: reference of the source term and the density surface rule
+    n0_grad: float  # n0 at r_grad: normalises the pressure gradient (eq. 4) and the divergence
+    c_lap: float  # 1/m^2, 2d/(lambda n0) at r_lap: pressure Laplacian coefficient (eq. 5)
+    c_visc: float  # 1/s, nu 2d/(lambda n0) at r_visc: viscosity coefficient (eq. 5 applied to u)
+    c_div: float  # d/n0 at r_grad: velocity divergence coefficient
+    r_quad_inner: float  # m, inner radius of the quadrant-rule annulus
+    r_quad_outer: float  # m, outer radius of the quadrant-rule annulus
+    cell_area: float  # m^2, area one particle stands for
+    rho: float  # kg/m^3
+    source: str  # the pressure equation's source term, "mixed" or "pnd"
+    mixed_gamma: float  # weight of the number-density part of the mixed source
+    relax: float  # relaxation of the pnd source
+    compressibility: float  # 1/Pa, artificial compressibility alpha
+
+    @classmethod
+    def from_scene(cls, scene: Scene) -> "Constants":
+        num, l0 = scene.numerics, scene.numerics.l0
+        r, pe = num.radii, num.pressure
+        lc = lambda re_l0: lattice_constants(r.lattice, l0, re_l0, r.weight)  # noqa: E731
+        pnd, grad, lap, visc = lc(r.re_pnd), lc(r.re_grad), lc(r.re_lap), lc(r.re_visc)
+        return cls(
+            r_pnd=pnd.re, r_grad=grad.re, r_lap=lap.re, r_visc=visc.re,
+            r_list=(num.re_max + r.skin) * l0, r_col=num.collision.distance * l0, skin=r.skin * l0,
+            n0_pnd=pnd.n0, n0_grad=grad.n0,
+            c_lap=2 * DIM / (lap.lam * lap.n0),
+            c_visc=scene.physics.nu * 2 * DIM / (visc.lam * visc.n0),
+            c_div=DIM / grad.n0,
+            r_quad_inner=num.surface.quad_inner * l0, r_quad_outer=num.surface.quad_outer * l0,
+            cell_area=cell_area(r.lattice, l0), rho=scene.physics.rho,
+            source=pe.source, mixed_gamma=pe.mixed_gamma, relax=pe.relax, compressibility=pe.compressibility,
+        )
+
+    def source_coefficients(self, dt: float) -> tuple[float, float]:
+        """(coef_pnd, coef_div) of the source term b = coef_pnd (n* - n0)/n0 - coef_div <div u*>.
+
+        pnd (paper eq. 7, relaxed): (relax rho / dt^2, 0); mixed (Tanaka and
+        Masunaga 2010): (gamma rho / dt^2, (1 - gamma) rho / dt)."""
+        if self.source == "mixed":
+            return self.mixed_gamma * self.rho / dt**2, (1.0 - self.mixed_gamma) * self.rho / dt
+        return self.relax * self.rho / dt**2, 0.0
+
+    def diagonal_extra(self, dt: float) -> float:
+        """alpha rho / dt^2 (1/m^2): the artificial compressibility on the diagonal (Ikeda et al. 2001)."""
+        return self.compressibility * self.rho / dt**2
+
+    def gradient_coefficient(self, dt: float) -> float:
+        """(dt / rho) d / n0 at r_grad: turns the gradient sum of eq. 4 into a velocity change (m^3 s/kg)."""
+        return dt / self.rho * DIM / self.n0_grad

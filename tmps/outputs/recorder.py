@@ -1,0 +1,118 @@
+"""The outputs of a run, each on its own simulated-time ``Schedule``:
+
+    series      series.csv row: t, step, dt, CG figures, u_max, the scene's
+                observables and probes
+    snapshots   snapshots/snap_*.npz (and vtk/*.vtu with ``vtk``)
+    frames      frames/run_pressure_*.png rendered during the run (``frames_every``)
+    gui         the live window (``--gui``)
+    checkpoint  checkpoint/state.npz (``checkpoint_every``)
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from .. import checkpoint
+from ..schedule import EPS_T, Schedule
+from .series import SeriesWriter
+from .snapshots import SnapshotWriter, list_snapshots, load_snapshot
+
+
+class Recorder:
+    def __init__(self, out: Path, scene, solver, *, frames_every: float = 0.0, vtk: bool = False,
+                 checkpoint_every: float = 0.0, live=None):
+        self.out, self.scene, self.solver, self.live = out, scene, solver, live
+        cad = scene.numerics.outputs
+        self.series_s = Schedule("series", cad.series_every)
+        self.snapshot_s = Schedule("snapshots", cad.snapshot_every)
+        # an output that is off is never due
+        self.frame_s = Schedule("frames", frames_every, 0.0 if frames_every > 0 else math.inf)
+        self.gui_s = Schedule("gui", live.every if live else 0.0, 0.0 if live else math.inf)
+        self.checkpoint_s = Schedule("checkpoint", checkpoint_every, checkpoint_every if checkpoint_every > 0
+                                     else math.inf)
+        self.schedules = (self.series_s, self.snapshot_s, self.frame_s, self.gui_s, self.checkpoint_s)
+        self.checkpoint_every = checkpoint_every
+        self.vtk = vtk
+        self.frames = 0  # frames rendered so far
+
+    def open(self, resume_t: float | None = None) -> None:
+        """Open the writers; on resume, drop what was written after the checkpoint time
+        (it is recomputed identically)."""
+        self.series = SeriesWriter(self.out / "series.csv")
+        self.snaps = SnapshotWriter(self.out / "snapshots", self.scene.numerics.l0)
+        self.pvd = None
+        if self.vtk:
+            from .vtk import PvdWriter
+
+            (self.out / "vtk").mkdir(parents=True, exist_ok=True)
+            self.pvd = PvdWriter(self.out / "vtk" / "run.pvd", resume=resume_t is not None)
+        if resume_t is not None:
+            self.series.load_existing(keep_until=resume_t)
+            for f in list_snapshots(self.out):
+                if float(load_snapshot(f)["t"]) > resume_t + EPS_T:
+                    f.unlink()
+            self.snaps.index = len(list_snapshots(self.out))
+            self.series_s.written_at = self.snapshot_s.written_at = resume_t
+
+    def record(self, clock, wall_s, final: bool = False) -> None:
+        """Write whatever is due at the clock's time; ``final``: also the last series row
+        and snapshot if not written at this time.  ``wall_s()`` gives the run's wall time."""
+        T, t = self.solver.timer, clock.t
+        host = None
+        with T("output"):
+            if self.series_s.due(t) or (final and self.series_s.final_due(t)):
+                self.series_s.written_at = t
+                host = self.solver.state.host()
+                self.series.add(self._row(clock, host))
+            if self.snapshot_s.due(t) or (final and self.snapshot_s.final_due(t)):
+                self.snapshot_s.written_at = t
+                host = host if host is not None else self.solver.state.host()
+                self.snaps.write(t, clock.step, host)
+                if self.pvd is not None:
+                    self._write_vtu(host, t)
+        if self.frame_s.due(t):
+            with T("frames"):
+                host = host if host is not None else self.solver.state.host()
+                self._render(host, t)
+        if self.gui_s.due(t):
+            with T("frames"):
+                self.live.show(host if host is not None else self.solver.state.host(), t)
+        if self.checkpoint_s.due(t):
+            with T("output"):
+                self.checkpoint(clock, wall_s())
+
+    def checkpoint(self, clock, wall_s: float) -> None:
+        checkpoint.save(self.out / "checkpoint" / "state.npz", self.solver, clock, self.schedules,
+                        frames=self.frames, wall_s=wall_s)
+
+    def flush(self) -> None:
+        self.series.flush()
+
+    # -- the parts ------------------------------------------------------------
+    def _row(self, clock, host: dict) -> dict:
+        sc, last = self.scene, self.solver.last
+        row = {"t": clock.t, "step": clock.step, "dt": clock.dt, "cg_iterations": last.cg_iterations,
+               "cg_residual": last.cg_residual, "max_speed": self.solver.max_speed()}
+        if sc.observables is not None:
+            row.update(sc.observables(host))
+        for probe in sc.probes:
+            row[probe.name] = probe(host)
+        return row
+
+    def _write_vtu(self, host: dict, t: float) -> None:
+        from .vtk import write_vtu
+
+        vtu = self.out / "vtk" / f"snap_{self.snaps.index - 1:06d}.vtu"
+        write_vtu(vtu, host["pos"], host["vel"], host["p"], host["n"], host["kind"], host["surface"], t=t)
+        self.pvd.add(t, vtu)
+
+    def _render(self, host: dict, t: float) -> None:
+        from ..render import frame_path, render_frame
+
+        d, l0 = self.scene.domain, self.scene.numerics.l0
+        snap = dict(host, t=t, l0=l0)
+        dom = ((d.x0 - 8 * l0, d.y0 - 8 * l0), (d.x1 + 8 * l0, d.y1))
+        render_frame(snap, frame_path(self.out / "frames", self.frames, prefix="run_pressure"),
+                     what="pressure", l0=l0, domain=dom)
+        self.frames += 1

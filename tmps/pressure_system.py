@@ -1,0 +1,128 @@
+"""The pressure equation of one scene: its storage and its steps.
+
+Stage 5 of the step, split as in PySPH's pressure solvers:
+
+    5a source      b_i from n* and <div u*>          (paper eq. 7; mixed source)
+    5b assembly    A's off-diagonals and diagonal    (eq. 5 as a matrix)
+    5c Dirichlet   unknowns outside the set (p = 0 at the free surface,
+                   dummies, deactivated particles) are zeroed in the warm start
+    5d solve       preconditioned CG in f64          (``kernels.linsolve``)
+       store       p = the solution (negative values clamped if asked)
+
+The formulas are in ``kernels/pressure.py``; the unknowns are the fluid and
+pressure-wall particles not judged at the free surface (``is_unknown`` there,
+``unknowns`` here on the host).  Everything here is f64 whatever the
+particle-state precision: in f32 the true CG residual stalls near 1e-5.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import taichi as ti
+
+from .constants import Constants
+from .kernels import linsolve, pressure
+from .kinds import FLUID, WALL
+from .params import LinearSolver, PressureEquation
+from .particles import ParticleState
+
+
+@dataclass(frozen=True)
+class SolveInfo:
+    """What one pressure solve did."""
+
+    iterations: int = 0
+    residual: float = 0.0  # true relative residual ||b - A x|| / ||b|| at the end
+    b_norm: float = 0.0  # ||b|| (Pa/m^2)
+    initial_residual: float = 0.0  # ||b - A x0|| / ||b|| of the warm start
+
+
+class PressureSystem:
+    """A p = b over every particle index (rows of non-unknowns are the identity).
+
+    Storage: off-diagonals in the slots of the neighbour list (``a_col``,
+    ``a_val``: the ``a_lo[i]`` entries with j < i first, ``a_len[i]`` in all),
+    the diagonal ``diag``, the right-hand side ``b``, and ``p_solve``, the f64
+    solution kept between steps as the next solve's warm start.
+    """
+
+    def __init__(self, count: int, nl, const: Constants, weight: int, equation: PressureEquation,
+                 solver: LinearSolver):
+        self.const, self.wk, self.equation, self.settings = const, weight, equation, solver
+        self.nl = nl
+        self.b = ti.field(ti.f64, count)  # Pa/m^2
+        self.diag = ti.field(ti.f64, count)  # 1/m^2
+        self.a_len = ti.field(ti.i32, count)
+        self.a_lo = ti.field(ti.i32, count)
+        self.p_solve = ti.field(ti.f64, count)  # Pa, the unknowns; warm start of the next solve
+        # CG work vectors: residual, preconditioned residual, direction, A times direction;
+        # SSOR (Eisenstat) also keeps the transformed unknowns and a sweep's scratch
+        self.cg_r, self.cg_z, self.cg_d, self.cg_q = (ti.field(ti.f64, count) for _ in range(4))
+        self.ssor_xh, self.ssor_t = ti.field(ti.f64, count), ti.field(ti.f64, count)
+        self.info = ti.field(ti.f64, 4)  # iterations, residual, ||b||, initial residual
+        self._alloc_matrix()
+
+    def _alloc_matrix(self) -> None:
+        self.a_capacity = self.nl.capacity
+        self.a_col = ti.field(ti.i32, self.a_capacity)
+        self.a_val = ti.field(ti.f64, self.a_capacity)
+
+    # 5a
+    def source(self, s: ParticleState, dt: float) -> None:
+        """b from the number density n* and, for the mixed source, the velocity divergence at u*."""
+        c, nl = self.const, self.nl
+        if c.source == "mixed":
+            pressure.velocity_divergence(s.pos, s.vel, s.kind, nl.start, nl.nbr, c.r_grad, self.wk, c.c_div, s.div)
+        coef_pnd, coef_div = c.source_coefficients(dt)
+        pressure.source_term(s.kind, s.surface, s.pnd, s.div, c.n0_pnd, coef_pnd, coef_div, self.b)
+
+    # 5b
+    def assemble(self, s: ParticleState, dt: float) -> None:
+        """A's off-diagonals (in the neighbour-list slots) and diagonal."""
+        c, nl = self.const, self.nl
+        if self.a_capacity != nl.capacity:  # the neighbour list grew
+            self._alloc_matrix()
+        pressure.fill_matrix(s.pos, s.kind, s.surface, nl.start, nl.nbr, c.r_lap, self.wk, c.c_lap,
+                             c.diagonal_extra(dt), self.a_lo, self.a_len, self.a_col, self.a_val, self.diag)
+
+    # 5c
+    def apply_dirichlet(self, s: ParticleState) -> None:
+        """Zero the warm start outside the unknowns (p = 0 on the free surface)."""
+        pressure.mask_unknowns(s.kind, s.surface, self.p_solve)
+
+    # 5d
+    def solve(self, s: ParticleState) -> SolveInfo:
+        """Solve A p = b from the warm start, then store p into the particle state."""
+        st, nl = self.settings, self.nl
+        A = (nl.start, self.a_lo, self.a_len, self.a_col, self.a_val, self.diag)
+        if st.precond == "ssor":
+            linsolve.pcg_ssor(*A, self.b, self.p_solve, self.ssor_xh, self.cg_r, self.cg_z, self.cg_d, self.cg_q,
+                              self.ssor_t, st.cg_tol, st.cg_max_iter, st.omega, self.info)
+        else:
+            linsolve.pcg_jacobi(nl.start, self.a_len, self.a_col, self.a_val, self.diag, self.b, self.p_solve,
+                                self.cg_r, self.cg_z, self.cg_d, self.cg_q, st.cg_tol, st.cg_max_iter, self.info)
+        pressure.store_pressure(self.p_solve, s.kind, int(self.equation.clamp_negative), s.p)
+        it, res, b_norm, res0 = self.info.to_numpy()
+        return SolveInfo(iterations=int(it), residual=float(res), b_norm=float(b_norm),
+                         initial_residual=float(res0))
+
+    # -- host views (tests, benchmarks) --------------------------------------
+    @staticmethod
+    def unknowns(s: ParticleState) -> np.ndarray:
+        """Host mask of the unknowns: fluid and pressure-wall particles not at the free surface."""
+        kind = s.kind.to_numpy()
+        return ((kind == FLUID) | (kind == WALL)) & (s.surface.to_numpy() == 0)
+
+    def scipy(self):
+        """(A, b): the current matrix as scipy CSR over all particle indices, and b."""
+        import scipy.sparse as sp
+
+        n = self.b.shape[0]
+        start, length = self.nl.start.to_numpy()[:n], self.a_len.to_numpy()
+        slots = np.concatenate([np.arange(a, a + m) for a, m in zip(start, length)]).astype(np.int64)
+        col, val = self.a_col.to_numpy()[slots], self.a_val.to_numpy()[slots]
+        rows = np.repeat(np.arange(n), length)
+        off = sp.csr_matrix((val, (rows, col)), shape=(n, n))
+        return (off + sp.diags(self.diag.to_numpy())).tocsr(), self.b.to_numpy()

@@ -1,0 +1,77 @@
+"""The time-step policy: a fixed dt, or the CFL-adaptive one, and the clock
+that lands a run on its end time."""
+
+from __future__ import annotations
+
+import math
+
+from .scene import Scene
+
+
+def choose_dt(scene: Scene, max_speed: float) -> float:
+    """The time step (s): fixed, or CFL-adaptive for ``dt = 'auto'``.
+
+    auto: dt = min(dt_max, courant l0 / max(u_max, u_ref), 0.125 l0^2 / nu,
+                   sqrt(rho l0^3 / (2 pi sigma)))
+    (Courant, with the scene's velocity scale u_ref as a floor so that a flow
+    starting from rest does not take huge steps; explicit viscous diffusion;
+    capillary wave limit of Brackbill et al. 1992, only with surface tension).
+    ``max_speed`` is u_max (m/s) of the current state.
+    """
+    ts, phys = scene.numerics.time, scene.physics
+    if ts.dt != "auto":
+        return float(ts.dt)
+    l0 = scene.numerics.l0
+    dt = ts.dt_max
+    u = max(max_speed, scene.u_ref)
+    if u > 0:
+        dt = min(dt, ts.courant * l0 / u)
+    if phys.nu > 0:
+        dt = min(dt, 0.125 * l0**2 / phys.nu)
+    if phys.sigma > 0:
+        dt = min(dt, math.sqrt(phys.rho * l0**3 / (2 * math.pi * phys.sigma)))
+    return dt
+
+
+def last_steps(dt: float, remaining: float) -> float:
+    """dt, shortened so the run lands on t_end without a tiny last step: the
+    MPS pressure scales like 1/dt (source terms), so a sliver of a step would
+    give a pressure spike.  The last two steps share the remainder."""
+    if remaining <= dt:
+        return remaining
+    if remaining < 2.0 * dt:
+        return 0.5 * remaining
+    return dt
+
+
+class Clock:
+    """Simulated time t (s), step count and the last dt of one run.
+
+    A fixed dt runs round(t_end / dt) steps and sets t = step dt (no drift);
+    ``auto`` adds each step's dt and shortens the last two (``last_steps``).
+    """
+
+    def __init__(self, scene: Scene, t: float = 0.0, step: int = 0, dt: float = 0.0):
+        self.scene, self.t, self.step, self.dt = scene, t, step, dt
+        self.t_end = scene.t_end
+        self.fixed = scene.numerics.time.dt != "auto"
+        self.n_fixed = int(round(self.t_end / float(scene.numerics.time.dt))) if self.fixed else 0
+
+    def running(self) -> bool:
+        """True while the end time has not been reached."""
+        return self.step < self.n_fixed if self.fixed else self.t < self.t_end * (1 - 1e-12)
+
+    def next_dt(self, max_speed: float) -> float:
+        """The dt of the coming step, from u_max (m/s) of the current state."""
+        self.dt = choose_dt(self.scene, max_speed)
+        if not self.fixed:
+            self.dt = last_steps(self.dt, self.t_end - self.t)
+        return self.dt
+
+    def advance(self) -> None:
+        """Count the step just taken with ``dt``."""
+        self.step += 1
+        self.t = self.step * self.dt if self.fixed else self.t + self.dt
+
+    def where(self) -> str:
+        return f"at step {self.step}, t = {self.t:.6f} s"
