@@ -5,7 +5,7 @@
 Prints a markdown table: peak column length and its time, mean rise velocity
 over 0.01-0.1 s, the first time the upward velocity vanishes, first period
 (between the first two maxima of the column length), the rigid-column period
-bracket, the meniscus sign while rising and falling, the inside-outside
+with the potential-flow added length l_a = 1.5 w (and its 1.2-1.6 w bracket), the meniscus sign while rising and falling, the inside-outside
 pressure difference early and late, and, for consecutive resolutions, the RMS
 difference of their column-length curves relative to the finer run's peak.
 With --csv-dir it also writes the small column-length csv of each run.
@@ -20,6 +20,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from tmps.outputs.series import read_series  # noqa: E402
+
+
+def rigid_column_period(m: dict, la_widths: float) -> float:
+    """2 pi sqrt((L + l_a) / (g (1 + A_p/A_r))) (s) with l_a = la_widths pipe widths, from a
+    run's manifest (the scene's prediction; computed here so older runs are read too)."""
+    i, g = m["info"], m["params"]["g"]
+    L_a = i["column_length_eq"] + la_widths * i["A_p"]
+    return float(2 * np.pi * np.sqrt(L_a / (g * (1 + i["A_p"] / i["A_r"]))))
 
 
 def analyse(run: Path) -> dict:
@@ -51,7 +59,8 @@ def analyse(run: Path) -> dict:
         "wall_s": round(m["wall_s"], 1), "st": m["params"].get("surface_tension"),
         "peak_mm": 1000 * Ls[peak], "peak_t": t[peak],
         "rise_v": float(np.mean(v[rise])), "v0_t": float(t[up[0]]) if up.size else float("nan"),
-        "period": period, "T_la0": m["info"]["rigid_column_period_la0"], "T_law": m["info"]["rigid_column_period_la_w"],
+        "period": period, "T_rigid": rigid_column_period(m, 1.5),
+        "T_rigid_range": f"{rigid_column_period(m, 1.2):.3f}-{rigid_column_period(m, 1.6):.3f}",
         "maxima_mm": " ".join(f"{1000 * Ls[i]:.1f}" for i in kept[:4]),
         "maxima_t": " ".join(f"{t[i]:.3f}" for i in kept[:4]),
         "meniscus_rise_mm": 1000 * float(np.nanmean(men[rising])) if men is not None and rising.any() else np.nan,
@@ -67,8 +76,8 @@ def main():
     ap.add_argument("--csv-dir", type=Path)
     a = ap.parse_args()
     res = [analyse(r) for r in a.runs]
-    cols = ["run", "l0_mm", "fluid", "steps", "wall_s", "peak_mm", "peak_t", "rise_v", "v0_t", "period", "T_la0",
-            "T_law", "maxima_mm", "maxima_t", "meniscus_rise_mm", "meniscus_fall_mm", "dp_early", "dp_late"]
+    cols = ["run", "l0_mm", "fluid", "steps", "wall_s", "peak_mm", "peak_t", "rise_v", "v0_t", "period", "T_rigid",
+            "T_rigid_range", "maxima_mm", "maxima_t", "meniscus_rise_mm", "meniscus_fall_mm", "dp_early", "dp_late"]
     print("| " + " | ".join(cols) + " |\n|" + "---|" * len(cols))
     for r in res:
         print("| " + " | ".join(f"{r[c]:.3g}" if isinstance(r[c], float) else str(r[c]) for c in cols) + " |")

@@ -30,6 +30,7 @@ import math
 
 from tmps import geometry as geo
 from tmps import observables as obs
+from tmps import validation
 from tmps.params import Param, common
 from tmps.scene import GeometryError, layout_for, make_scene
 
@@ -45,7 +46,6 @@ PARAMETERS = {
 }
 PRESETS = {
     "fine": {"l0": 1.5e-3},
-    "ci": {},
 }
 
 
@@ -84,5 +84,10 @@ def build(p):
               obs.LevelProbe("level_a_half", 0.5 * a, p.l0, 0.0, gap, half_pitch),
               obs.LevelProbe("level_2a", 2.0 * a, p.l0, 0.0, gap, half_pitch)]
 
+    def error_metric(series, ref):
+        """tmps bench's metric: the mean relative surge-front error against Martin and
+        Moyce (1952) up to T = 3, without a time shift (tmps.validation)."""
+        return {"error": validation.surge_front_error(series["t"], series["surge_front"], a, p.g, T_max=3.0)}
+
     return make_scene(NAME, vars(p), particles, domain, observables=observables, probes=probes,
-                      u_ref=math.sqrt(2 * p.g * hc), info={"a": a, "n2": hc / a})
+                      u_ref=math.sqrt(2 * p.g * hc), error_metric=error_metric, info={"a": a, "n2": hc / a})

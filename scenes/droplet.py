@@ -37,6 +37,7 @@ sqrt(rho l0^3 / (2 pi sigma)) = 0.52 ms at l0 = 0.5 mm):
 import numpy as np
 
 from tmps import geometry as geo
+from tmps import observables as obs
 from tmps.params import Param, common, with_surface_tension
 from tmps.scene import layout_for, make_scene
 
@@ -89,11 +90,11 @@ def build(p):
     rho, sigma = p.rho, p.sigma
     area = geo.cell_area(p.lattice, p.l0)  # m^2 per particle
     omega2 = 6.0 * sigma / (rho * R**3)  # 1/s^2, n = 2 capillary mode (Rayleigh, Lamb)
-    exact_pressure = None
-    if p.shape == "circle":
-        def exact_pressure(pos):
-            """sigma / R (Pa): the 2D Laplace pressure inside a circular drop (interior value)."""
-            return np.full(len(pos), sigma / R)
+    def laplace_pressure(pos):
+        """sigma / R (Pa): the 2D Laplace pressure inside a circular drop (interior value)."""
+        return np.full(len(pos), sigma / R)
+
+    exact_pressure = laplace_pressure if p.shape == "circle" else None
 
     # -- Numerics -------------------------------------------------------------
     # velocity scale for the Courant floor: the capillary velocity sqrt(sigma / (rho R)) (m/s)
@@ -126,7 +127,7 @@ def build(p):
             about (a - b) / 2 (positive when elongated along x);
         kinetic_energy (J/m per unit depth): 1/2 rho A_cell sum |u|^2."""
         fluid = s["kind"] == geo.FLUID
-        x, u, pr = s["pos"][fluid], s["vel"][fluid], s["p"][fluid]
+        x, pr = s["pos"][fluid], s["p"][fluid]
         b = boundary(x)
         perimeter = float(np.sum(np.linalg.norm(np.roll(b, -1, axis=0) - b, axis=1)))
         from scipy.spatial import cKDTree
@@ -140,10 +141,25 @@ def build(p):
                 "perimeter": perimeter,
                 "deformation": deformation,
                 "mode2_amplitude": float(0.5 * np.sqrt(2.0 * (ixx + iyy)) * deformation),
-                "kinetic_energy": float(0.5 * rho * area * np.sum(u**2))}
+                "kinetic_energy": obs.kinetic_energy(s, rho, area)}
 
+    def error_metric(series, ref):
+        """tmps bench's metric.  circle: |mean interior pressure over the second half
+        of the run - sigma/R| / (sigma/R); other shapes: RMS difference of the n = 2
+        amplitude to the reference run, relative to the reference's largest amplitude."""
+        t = series["t"]
+        if p.shape == "circle":
+            late = t >= 0.5 * t[-1]
+            return {"error": float(abs(np.nanmean(series["interior_pressure"][late]) - sigma / R) / (sigma / R))}
+        tr, ar = ref["t"], ref["mode2_amplitude"]
+        m = tr <= t[-1] + 1e-12
+        diff = np.interp(tr[m], t, series["mode2_amplitude"]) - ar[m]
+        return {"error": float(np.sqrt(np.mean(diff**2)) / np.max(np.abs(ar)))}
+
+    predictions = {"laplace_pressure_pa": sigma / R,  # 2D Laplace pressure of a circular drop
+                   "mode2_omega2_1_s2": omega2,  # n = 2 capillary mode, inviscid
+                   "mode2_period_s": float(2.0 * np.pi / np.sqrt(omega2)) if omega2 > 0 else float("inf"),
+                   "mode2_damping_rate_1_s": 4.0 * p.nu / R**2}  # 2 n (n - 1) nu / R^2 (Lamb 1932, 2D)
     return make_scene(NAME, vars(p), particles, domain=domain, observables=observables,
-                      exact_pressure=exact_pressure, u_ref=u_ref,
-                      info={"laplace_pressure": sigma / R, "omega2_theory": omega2,
-                            "period_theory": 2.0 * np.pi / np.sqrt(omega2) if omega2 > 0 else float("inf"),
-                            "semi_axes": [ax, ay], "centre": [xc, yc]})
+                      exact_pressure=exact_pressure, u_ref=u_ref, predictions=predictions,
+                      error_metric=error_metric, info={"semi_axes": [ax, ay], "centre": [xc, yc]})

@@ -14,6 +14,7 @@ Run (about 10 s at l0 = 2 mm, 1 s simulated, 2 cores):
 import numpy as np
 
 from tmps import geometry as geo
+from tmps import observables as obs
 from tmps.params import Param, common
 from tmps.scene import layout_for, make_scene
 
@@ -51,10 +52,15 @@ def build(p):
         fluid = s["kind"] == geo.FLUID
         err = s["p"][fluid] - exact_pressure(s["pos"][fluid])
         return {"pressure_rms_error": float(np.sqrt(np.mean(err**2))),
-                "kinetic_energy": float(0.5 * rho * geo.cell_area(p.lattice, p.l0)
-                                        * np.sum(s["vel"][fluid] ** 2)),
+                "kinetic_energy": obs.kinetic_energy(s, rho, geo.cell_area(p.lattice, p.l0)),
                 "fluid_top": float(np.max(s["pos"][fluid, 1]))}
 
+    def error_metric(series, ref):
+        """tmps bench's metric: the pressure RMS error against rho g (H - y), averaged
+        over t >= 0.2 s (after the lattice settles), relative to rho g H."""
+        late = series["t"] >= 0.2
+        return {"error": float(np.mean(series["pressure_rms_error"][late]) / (rho * g * H))}
+
     return make_scene(NAME, vars(p), particles, domain=inner, observables=observables,
-                      exact_pressure=exact_pressure, u_ref=np.sqrt(2 * g * H),
-                      info={"rho_g_H": rho * g * H})
+                      exact_pressure=exact_pressure, u_ref=np.sqrt(2 * g * H), error_metric=error_metric,
+                      predictions={"floor_pressure_pa": rho * g * H}, info={"rho_g_H": rho * g * H})

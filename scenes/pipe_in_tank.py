@@ -25,10 +25,15 @@ periods with decaying amplitude and settles (paper, sections V and VI).
 
 Expect (default, l0 = 1.38 mm, twice the paper's spacing): the column peaks
 near 72 mm at about 0.21 s, the upward velocity vanishes at about 0.22 s, and
-the column oscillates with a period of about 0.49 s (longer than the
-rigid-column estimate omega^2 = g (1 + A_p/A_r) / (L + l_a), 0.40 to 0.44 s
-for l_a from 0 to the pipe width) and settles by 2 s.  About 4 minutes for
-2 s on 2 cores; the paper's l0 = 0.69 mm takes about 30 minutes.
+the column oscillates with a period of about 0.49 s and settles by 2 s.  The
+scene's prediction is the rigid-column (U-tube) period
+T = 2 pi sqrt((L + l_a) / (g (1 + A_p/A_r))), with the added length of a 2D
+slot from potential flow l_a = 1.2 to 1.6 pipe widths (1.5 w, 14-15 mm, at
+the default geometry; 1.2 w with 3 mm walls): 0.458 s (0.446 to 0.461 s over
+that bracket).  The rigid-column equation integrated at the run's large
+amplitude gives 0.461 to 0.466 s, and the oscillatory Stokes layer in the
+pipe adds about 1.5 %.  About 4 minutes
+for 2 s on 2 cores; the paper's l0 = 0.69 mm took 41 minutes (Courant 0.2).
 
 Run:
     tmps run scenes/pipe_in_tank.py                   # default, 2 s
@@ -83,9 +88,8 @@ def build(p):
     # -- Geometry -------------------------------------------------------------
     xc = p.pipe_x if p.pipe_x > 0 else p.width / 2
     w, T, y_low = p.pipe_width, p.pipe_wall, p.pipe_bottom
-    re_max_m = max(p.re_pnd, p.re_grad, p.re_lap, p.re_visc, p.quad_outer) * p.l0
-    _check_geometry(p, xc, re_max_m)
     lay = layout_for(p)
+    _check_geometry(p, xc, lay.re_max * p.l0)
     t_tank = lay.wall_thickness
     geo.tank(lay, p.width, p.pipe_top, t_tank)
     channel = geo.vertical_pipe(lay, xc, w, T, y_low, p.pipe_top)
@@ -101,8 +105,18 @@ def build(p):
     L_eq = level_eq - y_low  # column length at rest (m)
 
     def rigid_column_period(l_a: float) -> float:
-        """T = 2 pi / omega, omega^2 = g (1 + A_p/A_r) / (L + l_a) (s); l_a in m."""
+        """T = 2 pi / omega, omega^2 = g (1 + A_p/A_r) / (L + l_a) (s), l_a in m: the
+        column of length L plus the added length l_a of the water that feeds it."""
         return 2 * math.pi / math.sqrt(p.g * (1 + A_p / A_r) / (L_eq + l_a))
+
+    # added length of a 2D slot from a potential-flow solve of this geometry:
+    # 1.2 w (3 mm walls) to 1.6 w; 1.5 w (14.3-15.0 mm) at the default 8 mm walls
+    predictions = {
+        "column_length_eq_m": L_eq,
+        "rigid_column_period_s": rigid_column_period(1.5 * w),
+        "rigid_column_period_low_s": rigid_column_period(1.2 * w),
+        "rigid_column_period_high_s": rigid_column_period(1.6 * w),
+    }
 
     # -- Outputs --------------------------------------------------------------
     h = geo.row_pitch(p.lattice, p.l0)
@@ -136,17 +150,29 @@ def build(p):
 
     info = {
         "pipe_x": xc, "A_p": A_p, "A_r": A_r, "level_eq": level_eq, "column_length_eq": L_eq,
-        "rigid_column_period_la0": rigid_column_period(0.0),
-        "rigid_column_period_la_w": rigid_column_period(w),
         "probe_inside": p_in_at, "probe_outside": p_out_at, "probe_radius": probe_r,
         "column_length_definition": "centre-strip (|x - x_c| < w/4) connected top + pitch/2 - pipe_bottom",
     }
     return make_scene(NAME, vars(p), particles, domain, observables=observables,
-                      u_ref=math.sqrt(2 * p.g * (p.depth - y_low)), info=info)
+                      u_ref=math.sqrt(2 * p.g * (p.depth - y_low)), info=info, predictions=predictions,
+                      error_metric=column_length_error)
+
+
+def column_length_error(series: dict, ref: dict) -> dict:
+    """tmps bench's metric: RMS of the column-length difference to the reference run
+    over the run, relative to the reference's peak; first-peak height and time differences."""
+    t, L = series["t"], series["column_length"]
+    tr, Lr = ref["t"], ref["column_length"]
+    m = tr <= t[-1] + 1e-12
+    diff = np.interp(tr[m], t, L) - Lr[m]
+    peak_r, peak = int(np.argmax(Lr)), int(np.argmax(L))
+    return {"error": float(np.sqrt(np.mean(diff**2)) / Lr.max()),
+            "peak_m": float(L[peak]), "peak_t": float(t[peak]),
+            "peak_err": float((L[peak] - Lr[peak_r]) / Lr[peak_r]), "peak_t_err": float(t[peak] - tr[peak_r])}
 
 
 def _check_geometry(p, xc, re_max_m):
-    """Refuse geometries the method cannot resolve (issue: clear errors before any kernel)."""
+    """Refuse geometries the method cannot resolve, with a clear error before any kernel."""
     w, T = p.pipe_width, p.pipe_wall
     if not (p.pipe_bottom < p.depth):
         raise GeometryError(f"pipe_bottom = {p.pipe_bottom} m must lie below the water depth {p.depth} m "

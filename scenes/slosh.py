@@ -1,6 +1,8 @@
 """Sloshing: water 40 mm deep in a 100 mm tank, its surface tilted at t = 0.
 
-Expect the surface to slosh at the first mode, omega^2 = g k tanh(k H), k = pi/W.
+Expect the surface to slosh at the first mode, omega^2 = g k tanh(k H), k = pi/W
+(linear theory; the scene's prediction: a period of 0.39 s at the defaults).
+About 10 s for the 1 s default on 2 cores.
     tmps run scenes/slosh.py
 """
 import numpy as np
@@ -34,4 +36,15 @@ def build(p):
     h2 = geo.row_pitch(p.lattice, p.l0) / 2
     probes = [obs.LevelProbe("level_left", 2 * p.l0, p.l0, 0.0, 2.5 * p.l0, h2),
               obs.LevelProbe("level_right", p.width - 2 * p.l0, p.l0, 0.0, 2.5 * p.l0, h2)]
-    return make_scene(NAME, vars(p), parts, inner, probes=probes, u_ref=np.sqrt(2 * p.g * p.tilt))
+    # -- Physics: the first sloshing mode of linear theory
+    k = np.pi / p.width
+    omega = np.sqrt(p.g * k * np.tanh(k * p.depth))
+
+    def error_metric(series, ref):
+        """tmps bench's metric: RMS difference of the left level to the reference run, relative to the tilt."""
+        m = ref["t"] <= series["t"][-1] + 1e-12
+        diff = np.interp(ref["t"][m], series["t"], series["level_left"]) - ref["level_left"][m]
+        return {"error": float(np.sqrt(np.nanmean(diff**2)) / p.tilt)}
+
+    return make_scene(NAME, vars(p), parts, inner, probes=probes, u_ref=np.sqrt(2 * p.g * p.tilt),
+                      predictions={"slosh_period_s": float(2 * np.pi / omega)}, error_metric=error_metric)

@@ -30,6 +30,7 @@ def test_column_height_falls_like_martin_moyce(dam):
     scene, s = dam
     a, g = scene.info["a"], scene.values["g"]
     err = validation.column_height_error(s["t"], s["column_height"], a, g, tau_max=2.0)
+    print(f"\nMEASURE column height err = {err:.5f}")
     assert err < 0.10
 
 
@@ -54,5 +55,6 @@ def test_surge_front_lags_experiment_by_a_constant_start_up_delay(dam):
     scene, s = dam
     a, g = scene.info["a"], scene.values["g"]
     shift, err = validation.best_time_shift(s["t"], s["surge_front"], a, g, T_max=3.0, max_shift_s=0.03)
+    print(f"\nMEASURE shift = {shift:.5f} s, shifted err = {err:.5f}")
     assert 0.0 < shift < 0.02
     assert err < 0.03

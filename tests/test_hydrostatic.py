@@ -49,10 +49,12 @@ def test_hydrostatic_pressure_matches_rho_g_h(staggered):
     pos_mean = np.mean([s["pos"][fluid] for s in late(snaps)], axis=0)
     exact = scene.exact_pressure(pos_mean)
     rms = np.sqrt(np.mean((p_mean - exact) ** 2))
+    print(f"\nMEASURE rms/rhogH = {rms / rho_g_H:.5f}")
     assert rms < 0.05 * rho_g_H, f"RMS error {rms:.2f} Pa = {rms / rho_g_H:.3%} of rho g H"
     bottom = pos_mean[:, 1] < pos_mean[:, 1].min() + 0.5 * scene.numerics.l0
     assert bottom.sum() > 30
     rel = abs(p_mean[bottom].mean() - exact[bottom].mean()) / exact[bottom].mean()
+    print(f"MEASURE bottom rel = {rel:.5f}, signed {(p_mean[bottom].mean() / exact[bottom].mean() - 1):.5f}")
     assert rel < 0.03, f"bottom-row mean off by {rel:.2%}"
 
 
@@ -61,6 +63,7 @@ def test_hydrostatic_water_stays_at_rest(staggered):
     s = read_series(out / "series.csv")
     H, g = scene.values["depth"], scene.values["g"]
     settled = s["t"] >= T_AVG
+    print(f"\nMEASURE max_speed/sqrt(gH) = {s['max_speed'][settled].max() / np.sqrt(g * H):.5f}")
     assert s["max_speed"][settled].max() < 0.01 * np.sqrt(g * H)
 
 

@@ -16,12 +16,10 @@ Written to DIR (default renders/bench/<scene>/): ``runs/<label>/`` (each
 run's outputs), ``bench.csv``, ``bench.md`` (the table) and ``bench.png``
 (error against wall time, Pareto front marked).
 
-Errors against the reference:
-    pipe (column_length)    RMS of the column-length difference over the run,
-                            relative to the reference's peak; first-peak height
-                            and time differences
-    hydrostatic             time-averaged pressure RMS error (t >= 0.2 s)
-                            relative to rho g H (against the exact solution)
+Errors: each scene declares its metric (``Scene.error_metric``), e.g. the
+pipe's column-length RMS difference to the reference run relative to its
+peak, the hydrostatic tank's pressure error against rho g (H - y), the dam
+break's surge-front error against Martin and Moyce.
 """
 
 from __future__ import annotations
@@ -107,28 +105,19 @@ def run_one(scene: str, label: str, overrides: dict, t_end: str | None, out: Pat
     return man
 
 
-def errors(series: dict, ref: dict, manifest: dict) -> dict:
-    """Errors of a run's series against the reference series (see the module docstring)."""
-    if "column_length" in series:
-        t, L = series["t"], series["column_length"]
-        tr, Lr = ref["t"], ref["column_length"]
-        m = tr <= t[-1] + 1e-12
-        diff = np.interp(tr[m], t, L) - Lr[m]
-        peak_r, peak = int(np.argmax(Lr)), int(np.argmax(L))
-        return {"error": float(np.sqrt(np.mean(diff**2)) / Lr.max()),
-                "peak_m": float(L[peak]), "peak_t": float(t[peak]),
-                "peak_err": float((L[peak] - Lr[peak_r]) / Lr[peak_r]), "peak_t_err": float(t[peak] - tr[peak_r])}
-    if "pressure_rms_error" in series:
-        late = series["t"] >= 0.2
-        rho_g_H = manifest.get("info", {}).get("rho_g_H", np.nan)
-        return {"error": float(np.mean(series["pressure_rms_error"][late]) / rho_g_H)}
-    return {"error": float("nan")}
+def errors(scene, series: dict, ref: dict) -> dict:
+    """The scene's own error metric (``Scene.error_metric``) of a run's series against
+    the reference run's; nan where the scene declares none."""
+    if scene.error_metric is None:
+        return {"error": float("nan")}
+    return scene.error_metric(series, ref)
 
 
 def bench(args) -> int:
-    from .scene import load_module
+    from .scene import load_module, load_scene
 
     mod = load_module(args.scene)
+    base_scene = load_scene(mod, overrides=parse_assignments(args.set))  # for its error metric (no Taichi)
     out = Path(args.out or Path("renders") / "bench" / mod.NAME)
     out.mkdir(parents=True, exist_ok=True)
     base = parse_assignments(args.set)
@@ -145,7 +134,7 @@ def bench(args) -> int:
     rows = []
     for (label, ov), man in zip(runs, mans):
         row = {"setting": label}
-        row.update(_row(man, ref_series))
+        row.update(_row(man, ref_series, base_scene))
         rows.append(row)
     write_table(rows, out)
     plot_pareto(rows, out / "bench.png")
@@ -153,7 +142,7 @@ def bench(args) -> int:
     return 0
 
 
-def _row(man: dict, ref_series: dict) -> dict:
+def _row(man: dict, ref_series: dict, scene) -> dict:
     if man.get("status") != "finished":
         return {"status": man.get("status", "failed"), "reason": man.get("reason", "")[:120]}
     series = read_series(Path(man["run_dir"]) / "series.csv")
@@ -168,7 +157,7 @@ def _row(man: dict, ref_series: dict) -> dict:
            "precision": man["params"]["precision"], "threads": man["params"]["threads"]}
     for s in STAGES:
         row["ms_" + s] = round(1000 * st.get(s, 0.0) / steps, 3)
-    row.update(errors(series, ref_series, man))
+    row.update(errors(scene, series, ref_series))
     return row
 
 

@@ -129,6 +129,8 @@ class Layout:
     open: list = field(default_factory=list)
     solid: list = field(default_factory=list)
 
+    re_max: float = 0.0  # in l0, the largest interaction radius the walls serve (set by scene.layout_for)
+
     @property
     def wall_thickness(self) -> float:
         """Wall material thickness (m) that holds every pressure-wall and dummy

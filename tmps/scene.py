@@ -58,8 +58,9 @@ def layout_for(p: SimpleNamespace) -> Layout:
     larger radius (viscosity, quadrant annulus) of the fluid next to the wall.
     """
     wall_depth = max(p.re_grad, p.re_lap)
-    dummy_depth = max(p.re_pnd, numerics_from(vars(p)).re_max - wall_depth)
-    return Layout(l0=p.l0, lattice=p.lattice, wall_depth=wall_depth, dummy_depth=dummy_depth)
+    re_max = numerics_from(vars(p)).re_max
+    dummy_depth = max(p.re_pnd, re_max - wall_depth)
+    return Layout(l0=p.l0, lattice=p.lattice, wall_depth=wall_depth, dummy_depth=dummy_depth, re_max=re_max)
 
 
 def make_scene(name: str, values: Mapping[str, Any], particles: ParticleSet, domain: Box, **kwargs) -> Scene:
