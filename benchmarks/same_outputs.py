@@ -10,6 +10,15 @@ them cover the whole step: collision on and off, surface tension, both
 preconditioners, both surface rules, f64 and both lattices.  A case takes
 2 to 20 s on a 2-core machine; wall-clock columns (none are in snapshots or
 series.csv) are not compared.
+
+Layout: Taichi compiles with fast_math, so LLVM may vectorise a float sum
+(4-lane partial sums) and the grouping can follow the data's alignment.
+Moving a field into another SNode tree (fields declared after the first
+kernel launch start a new one) then changes last digits.  Measured on the
+structure change of issue 10: with the CG unknowns moved from the particle
+state into the pressure system, the Jacobi cases differ from step 15 on at
+1e-15 (max speed); allocating that one field where it was before makes every
+case identical again.  Runs of one build are reproducible.
 """
 
 from __future__ import annotations

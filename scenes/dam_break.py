@@ -73,8 +73,7 @@ def build(p):
         band = fluid & (s["pos"][:, 1] < 3 * p.l0)
         front = obs.connected_top(s["pos"][band, 0], 0.0, gap) + p.l0 / 2
         height = obs.strip_surface(s, 0.0, 2 * p.l0, 0.0, gap, half_pitch)
-        return {"surge_front": front, "column_height": height,
-                "kinetic_energy": obs.kinetic_energy(s, p.rho, geo.cell_area(p.lattice, p.l0))}
+        return {"surge_front": front, "column_height": height}
 
     # probes: impact pressure on the far wall, levels at a/2 and at 2a from the back wall
     L = p.tank_length

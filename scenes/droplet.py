@@ -37,7 +37,6 @@ sqrt(rho l0^3 / (2 pi sigma)) = 0.52 ms at l0 = 0.5 mm):
 import numpy as np
 
 from tmps import geometry as geo
-from tmps import observables as obs
 from tmps.params import Param, common, with_surface_tension
 from tmps.scene import layout_for, make_scene
 
@@ -88,7 +87,6 @@ def build(p):
 
     # -- Physics --------------------------------------------------------------
     rho, sigma = p.rho, p.sigma
-    area = geo.cell_area(p.lattice, p.l0)  # m^2 per particle
     omega2 = 6.0 * sigma / (rho * R**3)  # 1/s^2, n = 2 capillary mode (Rayleigh, Lamb)
     def laplace_pressure(pos):
         """sigma / R (Pa): the 2D Laplace pressure inside a circular drop (interior value)."""
@@ -124,8 +122,7 @@ def build(p):
         deformation: (<x'^2> - <y'^2>) / (<x'^2> + <y'^2>), x' = x - centroid,
             signed n = 2 mode (about (a - b) / R for an ellipse close to a circle);
         mode2_amplitude (m): R_eq deformation / 2 with R_eq = sqrt(2 (<x'^2> + <y'^2>)),
-            about (a - b) / 2 (positive when elongated along x);
-        kinetic_energy (J/m per unit depth): 1/2 rho A_cell sum |u|^2."""
+            about (a - b) / 2 (positive when elongated along x)."""
         fluid = s["kind"] == geo.FLUID
         x, pr = s["pos"][fluid], s["p"][fluid]
         b = boundary(x)
@@ -140,8 +137,7 @@ def build(p):
         return {"interior_pressure": float(np.mean(pr[inner])) if inner.any() else float("nan"),
                 "perimeter": perimeter,
                 "deformation": deformation,
-                "mode2_amplitude": float(0.5 * np.sqrt(2.0 * (ixx + iyy)) * deformation),
-                "kinetic_energy": obs.kinetic_energy(s, rho, area)}
+                "mode2_amplitude": float(0.5 * np.sqrt(2.0 * (ixx + iyy)) * deformation)}
 
     def error_metric(series, ref):
         """tmps bench's metric.  circle: |mean interior pressure over the second half

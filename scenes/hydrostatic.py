@@ -14,7 +14,6 @@ Run (about 10 s at l0 = 2 mm, 1 s simulated, 2 cores):
 import numpy as np
 
 from tmps import geometry as geo
-from tmps import observables as obs
 from tmps.params import Param, common
 from tmps.scene import layout_for, make_scene
 
@@ -52,7 +51,6 @@ def build(p):
         fluid = s["kind"] == geo.FLUID
         err = s["p"][fluid] - exact_pressure(s["pos"][fluid])
         return {"pressure_rms_error": float(np.sqrt(np.mean(err**2))),
-                "kinetic_energy": obs.kinetic_energy(s, rho, geo.cell_area(p.lattice, p.l0)),
                 "fluid_top": float(np.max(s["pos"][fluid, 1]))}
 
     def error_metric(series, ref):

@@ -144,8 +144,7 @@ def build(p):
             "pipe_mean_velocity": float(np.mean(s["vel"][inside, 1])) if inside.any() else 0.0,
             "p_inside": obs.probe_pressure(s, p_in_at, probe_r),
             "p_outside": obs.probe_pressure(s, p_out_at, probe_r),
-            "meniscus": centre - near_wall,
-            "kinetic_energy": obs.kinetic_energy(s, p.rho, geo.cell_area(p.lattice, p.l0)),
+            "meniscus": centre - near_wall
         }
 
     info = {

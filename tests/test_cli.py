@@ -9,9 +9,9 @@ import pytest
 
 from tmps import cli
 from tmps.outputs.series import read_series
-from tmps.outputs.snapshots import list_snapshots, load_snapshot
+from tmps.outputs.snapshots import STATE_ARRAYS, list_snapshots, load_snapshot
 
-SNAP_KEYS = {"t", "step", "pos", "vel", "p", "n", "kind", "surface"}
+SNAP_KEYS = {"t", "step", "l0", *STATE_ARRAYS}
 
 
 def scene_files(scenes_dir):

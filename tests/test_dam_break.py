@@ -18,7 +18,11 @@ def dam(tmp_path_factory, scenes_dir):
 
 
 def test_surge_front_matches_martin_moyce_within_10_percent(dam):
-    """Mean relative error of Z = x/a up to T = 3, no time shift (l0 = a/19)."""
+    """Mean relative error of Z = x/a up to T = 3, no time shift (l0 = a/19).
+
+    Measured 9.5 %: the 10 % limit (the issue's acceptance figure) leaves only
+    1.05x; most of the error is the gate's start-up delay, which the shifted
+    test below separates out."""
     scene, s = dam
     a, g = scene.info["a"], scene.values["g"]
     err = validation.surge_front_error(s["t"], s["surge_front"], a, g, T_max=3.0)
@@ -30,8 +34,8 @@ def test_column_height_falls_like_martin_moyce(dam):
     scene, s = dam
     a, g = scene.info["a"], scene.values["g"]
     err = validation.column_height_error(s["t"], s["column_height"], a, g, tau_max=2.0)
-    print(f"\nMEASURE column height err = {err:.5f}")
-    assert err < 0.10
+    print(f"\ncolumn height mean relative error: {err:.4f}")
+    assert err < 0.04  # measured 1.86 %; 2x for platform and run-to-run spread
 
 
 def test_probes_write_their_columns(dam):
@@ -55,6 +59,6 @@ def test_surge_front_lags_experiment_by_a_constant_start_up_delay(dam):
     scene, s = dam
     a, g = scene.info["a"], scene.values["g"]
     shift, err = validation.best_time_shift(s["t"], s["surge_front"], a, g, T_max=3.0, max_shift_s=0.03)
-    print(f"\nMEASURE shift = {shift:.5f} s, shifted err = {err:.5f}")
-    assert 0.0 < shift < 0.02
-    assert err < 0.03
+    print(f"\nbest shift {shift * 1e3:.2f} ms, shifted error {err:.4f}")
+    assert 0.005 < shift < 0.015  # measured 9.9 ms here; 10 to 12 ms at finer l0 (above); +-5 ms
+    assert err < 0.03  # measured 1.60 %; 1.9x

@@ -9,6 +9,7 @@ import pytest
 
 from tmps import geometry as geo
 from tmps.kinds import DEACTIVATED
+from tmps.kinds import FLUID as FLUID_KIND
 from tmps.outputs.series import read_series
 from tmps.outputs.snapshots import list_snapshots, load_snapshot
 from tmps.params import COMMON, resolve
@@ -104,6 +105,91 @@ def test_drop_hitting_the_floor_at_high_speed_does_not_pass_through(tmp_path):
         assert fluid_inside(z, 0.0, 0.06, 0.0, l0=2e-3)
         gone = z["pos"][z["kind"] == DEACTIVATED]
         assert np.all(gone[:, 1] > 0.06)  # departures went over the top
+    # (the loop above passes when nothing left the domain; the deactivation itself
+    # is checked by test_fluid_leaving_the_domain_is_deactivated_counted_and_frozen)
+
+
+# -- deactivation (stage 7) ---------------------------------------------------------
+THROW_L0 = 1e-3
+THROW_DT = 1e-4  # s; 4 m/s moves 0.4 l0 per step (Courant 0.4)
+
+
+def thrown_particle_scene(**values):
+    """A still 10 x 6 mm block, no gravity, whose top-middle particle is thrown up at 4 m/s.
+
+    The domain is the block's bounding box plus 2 l0 (tests/helpers.py), so the
+    particle crosses its top plus l0/2 after about 7 steps."""
+    from helpers import lattice_block, scene_from_particles
+
+    p = lattice_block("staggered", THROW_L0, 0.010, 0.006)
+    top = int(np.argmax(p.pos[:, 1] - 1e-3 * np.abs(p.pos[:, 0] - 0.005)))
+    p.vel[top] = (0.0, 4.0)
+    return scene_from_particles(p, l0=THROW_L0, g=0.0, dt=THROW_DT, **values), top
+
+
+def test_fluid_leaving_the_domain_is_deactivated_counted_and_frozen():
+    """The thrown particle becomes DEACTIVATED on the step that takes it past the
+    domain (plus l0/2), that step's StepStats.left_domain counts it (and no other
+    step's), and from then on no stage moves it: position and velocity stay
+    bit for bit, and it no longer counts in max_speed."""
+    from tmps.stepper import Solver
+
+    scene, top = thrown_particle_scene()
+    solver = Solver(scene)
+    solver.initialise()
+    d, h = scene.domain, 0.5 * THROW_L0
+    left, frozen = [], None
+    for step in range(20):
+        stats = solver.step(THROW_DT)
+        z = solver.state.host()
+        left.append(stats.left_domain)
+        y = z["pos"][top, 1]
+        if frozen is None:
+            if z["kind"][top] == DEACTIVATED:
+                assert stats.left_domain == 1 and y > d.y1 + h  # deactivated outside, on this step
+                assert stats.max_speed < 0.01  # the rest of the block is (nearly) still; 4 m/s no longer counts
+                frozen = (z["pos"][top].copy(), z["vel"][top].copy(), step)
+            else:
+                assert z["kind"][top] == FLUID_KIND and y <= d.y1 + h
+                assert stats.max_speed > 3.9  # the thrown particle, still fluid
+        else:
+            assert z["kind"][top] == DEACTIVATED
+            assert np.array_equal(z["pos"][top], frozen[0]) and np.array_equal(z["vel"][top], frozen[1])
+    assert frozen is not None, "the particle never left the domain"
+    assert 5 <= frozen[2] <= 8  # ~2.5 l0 at 0.4 l0 per step
+    assert sum(left) == 1  # counted once, on its step
+    others = np.arange(len(z["kind"])) != top
+    assert np.array_equal(z["kind"][others], scene.particles.kind[others])  # nobody else changed kind
+
+
+@pytest.mark.xfail(strict=True, reason="tmps/kernels/neighbours.py: NeighbourList.update rebuilds only when an "
+                   "active particle moved skin/2, so the lists built before the deactivation keep the "
+                   "deactivated particle (measured: in 10 lists of this still block, 2.8 l0 from them, inside "
+                   "r_grad = r_lap = 4 l0), and the stages, which filter only DUMMY, still gather it")
+def test_a_deactivated_particle_is_in_no_neighbour_list_after_its_step():
+    from tmps.stepper import Solver
+
+    scene, top = thrown_particle_scene()
+    solver = Solver(scene)
+    solver.initialise()
+    for _ in range(12):  # deactivated at step 7 (above), then 5 more steps of a still block
+        solver.step(THROW_DT)
+    assert solver.state.kind.to_numpy()[top] == DEACTIVATED
+    kind = solver.state.kind.to_numpy()
+    holders = [i for i, lst in enumerate(solver.nl.host_lists()) if kind[i] != DEACTIVATED and top in lst]
+    assert holders == []
+
+
+def test_run_manifest_counts_the_particles_that_left_the_domain(tmp_path):
+    """Through the runner: a RuntimeWarning names the departure, the run finishes,
+    and manifest.json's warnings.left_domain is 1; the last snapshot has it DEACTIVATED."""
+    scene, top = thrown_particle_scene(t_end=1.5e-3, snapshot_every=0.0)
+    with pytest.warns(RuntimeWarning, match="1 particles left the domain"):
+        res = run(scene, tmp_path, progress=False)
+    assert res.status == "finished", res.reason
+    assert manifest(tmp_path)["warnings"]["left_domain"] == 1
+    last = load_snapshot(list_snapshots(tmp_path)[-1])
+    assert last["kind"][top] == DEACTIVATED and np.sum(last["kind"] == DEACTIVATED) == 1
 
 
 def test_dam_break_hitting_the_corner_does_not_pass_through(scenes_dir, tmp_path):

@@ -1,8 +1,9 @@
 """Hydrostatic tank (scenes/hydrostatic.py): pressure rho g (H - y), water at rest.
 
 l0 = 2 mm, 0.5 s simulated, averaged over t >= 0.2 s (after the lattice has
-settled under gravity).  Thresholds are the acceptance figures of the
-foundation issue.
+settled under gravity).  Limits: the value measured on the 2-core x86-64 CI
+machine (Taichi 1.7.4) with the margin stated next to each; the foundation
+issue's acceptance figures (RMS 5 %, bottom row 3 %) are far looser.
 """
 
 import numpy as np
@@ -49,13 +50,17 @@ def test_hydrostatic_pressure_matches_rho_g_h(staggered):
     pos_mean = np.mean([s["pos"][fluid] for s in late(snaps)], axis=0)
     exact = scene.exact_pressure(pos_mean)
     rms = np.sqrt(np.mean((p_mean - exact) ** 2))
-    print(f"\nMEASURE rms/rhogH = {rms / rho_g_H:.5f}")
-    assert rms < 0.05 * rho_g_H, f"RMS error {rms:.2f} Pa = {rms / rho_g_H:.3%} of rho g H"
+    print(f"\nRMS error {rms / rho_g_H:.3%} of rho g H")
+    # measured 0.73 %; 2x for platform and run-to-run spread (the issue's figure was 5 %)
+    assert rms < 0.015 * rho_g_H, f"RMS error {rms:.2f} Pa = {rms / rho_g_H:.3%} of rho g H"
     bottom = pos_mean[:, 1] < pos_mean[:, 1].min() + 0.5 * scene.numerics.l0
     assert bottom.sum() > 30
     rel = abs(p_mean[bottom].mean() - exact[bottom].mean()) / exact[bottom].mean()
-    print(f"MEASURE bottom rel = {rel:.5f}, signed {(p_mean[bottom].mean() / exact[bottom].mean() - 1):.5f}")
-    assert rel < 0.03, f"bottom-row mean off by {rel:.2%}"
+    print(f"bottom-row mean off by {rel:.3%}")
+    # measured 0.095 %; 3x, more than for the RMS: the mean of ~50 particles is a small
+    # difference of large numbers and moves with the settled state of the bottom row
+    # (the issue's figure was 3 %)
+    assert rel < 0.003, f"bottom-row mean off by {rel:.2%}"
 
 
 def test_hydrostatic_water_stays_at_rest(staggered):
@@ -63,7 +68,7 @@ def test_hydrostatic_water_stays_at_rest(staggered):
     s = read_series(out / "series.csv")
     H, g = scene.values["depth"], scene.values["g"]
     settled = s["t"] >= T_AVG
-    print(f"\nMEASURE max_speed/sqrt(gH) = {s['max_speed'][settled].max() / np.sqrt(g * H):.5f}")
+    # measured 0.0062 sqrt(g H): the limit 0.01 (the scene's documented figure) is 1.6x
     assert s["max_speed"][settled].max() < 0.01 * np.sqrt(g * H)
 
 

@@ -24,35 +24,32 @@ def test_column_rises_from_the_lower_end(pipe):
     assert L[0] < scene.values["l0"]  # the pipe starts empty above its lower end
     early = (t >= 0.01) & (t <= 0.1)
     assert np.all(v[early] > 0)  # rising throughout the first 0.1 s
-    print(f"\nMEASURE L(0.1)/L_eq = {L[np.argmin(abs(t - 0.1))] / scene.info['column_length_eq']:.4f}, "
-          f"min v early = {v[early].min():.4f}")
-    assert L[np.argmin(abs(t - 0.1))] > 0.5 * scene.info["column_length_eq"]
+    # measured 1.09 L_eq at 0.1 s (the column passes its equilibrium length before the
+    # turn at ~0.22 s); 0.75 L_eq is a 1.45x margin
+    assert L[np.argmin(abs(t - 0.1))] > 0.75 * scene.info["column_length_eq"]
 
 
 def test_column_overshoots_the_tank_level(pipe):
     """The pipe's surface rises above the surface outside (both measured from the floor)."""
     scene, s = pipe
     above = s["column_length"] + scene.values["pipe_bottom"] - s["tank_level"]
-    print(f"\nMEASURE above max/l0 = {above.max() / scene.values['l0']:.3f}, "
-          f"(Lmax - Leq)/l0 = {(s['column_length'].max() - scene.info['column_length_eq']) / scene.values['l0']:.3f}")
-    assert above.max() > 2 * scene.values["l0"]
-    assert s["column_length"].max() > scene.info["column_length_eq"] + 2 * scene.values["l0"]
+    assert above.max() > 7 * scene.values["l0"]  # measured 13.2 l0; 1.9x
+    assert s["column_length"].max() > scene.info["column_length_eq"] + 6 * scene.values["l0"]  # measured 11.5 l0; 1.9x
 
 
 def test_column_turns_and_falls_before_half_a_second(pipe):
     scene, s = pipe
     t, v, L = s["t"], s["pipe_mean_velocity"], s["column_length"]
     down = np.nonzero((t > 0.05) & (v < 0))[0]
-    print(f"\nMEASURE turn t = {t[down[0]] if down.size else None}, fall/l0 = {(L.max() - L[-1]) / scene.values['l0']:.3f}")
-    assert down.size and 0.1 < t[down[0]] < 0.4  # the upward velocity vanishes (paper: about 0.2 s)
-    assert L[-1] < L.max() - 2 * scene.values["l0"]  # and the column has come down
+    # the upward velocity vanishes (paper: about 0.2 s; measured 0.221 s); +-0.07 s (30 %)
+    assert down.size and 0.15 < t[down[0]] < 0.29
+    assert L[-1] < L.max() - 9 * scene.values["l0"]  # and the column has come down (measured 17.6 l0; 2x)
 
 
 def test_drive_pressure_difference_is_large_early_and_decays(pipe):
     """p_outside - p_inside drives the rise (paper VI): positive while the column accelerates."""
     scene, s = pipe
     t, dp = s["t"], s["p_outside"] - s["p_inside"]
-    print(f"\nMEASURE dp early = {np.nanmean(dp[(t >= 0.01) & (t <= 0.05)]):.3f}, "
-          f"late |dp| = {np.nanmean(np.abs(dp[(t >= 0.2) & (t <= 0.3)])):.3f}")
-    assert np.nanmean(dp[(t >= 0.01) & (t <= 0.05)]) > 0
-    assert np.nanmean(dp[(t >= 0.01) & (t <= 0.05)]) > np.nanmean(np.abs(dp[(t >= 0.2) & (t <= 0.3)]))
+    early, late = np.nanmean(dp[(t >= 0.01) & (t <= 0.05)]), np.nanmean(np.abs(dp[(t >= 0.2) & (t <= 0.3)]))
+    assert early > 0  # measured 233 Pa
+    assert early > 3 * late  # measured 233 Pa against 38.5 Pa, a ratio of 6.0; 2x

@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 from tmps.outputs.series import read_series
-from tmps.outputs.snapshots import list_snapshots, load_snapshot
+from tmps.outputs.snapshots import STATE_ARRAYS, list_snapshots, load_snapshot
 from tmps.runner import run
 from tmps.scene import load_scene
 
@@ -21,7 +21,7 @@ def final_state(out):
 
 
 def assert_same_state(a, b):
-    for k in ("pos", "vel", "p", "n", "kind", "surface"):
+    for k in STATE_ARRAYS:
         assert np.array_equal(a[k], b[k]), k
 
 

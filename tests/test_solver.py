@@ -83,14 +83,20 @@ def test_ssor_and_jacobi_reach_the_same_solution():
     ref = stepped_solver(small_tank(cg_tol=1e-12, precond="jacobi"), steps=1)
     other = stepped_solver(small_tank(cg_tol=1e-12, precond="ssor"), steps=1)
     x_ref, x = ref.pressure.p_solve.to_numpy(), other.pressure.p_solve.to_numpy()
-    assert ref.last.cg_iterations != other.last.cg_iterations  # two different iterations
-    assert np.linalg.norm(x - x_ref) <= 1e-9 * np.linalg.norm(x_ref)
+    # two different iterations (measured 70 jacobi, 30 ssor): fails if precond=ssor fell back to jacobi
+    assert ref.last.cg_iterations != other.last.cg_iterations
+    assert max(ref.last.cg_residual, other.last.cg_residual) <= 1e-12
+    # measured 2.2e-14.  Limit: the tolerance both solves were asked for (cg_tol = 1e-12),
+    # 45x the measured value
+    assert np.linalg.norm(x - x_ref) <= 1e-12 * np.linalg.norm(x_ref)
 
 
 def test_fluid_without_free_surface_neither_fails_nor_hangs():
     """A lidded, full tank: no Dirichlet row anywhere.  The compressibility term
     keeps A definite and the solve converges; without it (alpha = 0, A singular)
-    the iteration cap still ends the solve, with finite values."""
+    the iteration cap ends the solve, which reports that it did not converge,
+    with finite values (measured: |p| up to 1e13 Pa, the drift along A's null
+    space; finite, not useful)."""
     scene = small_tank(closed=True, cg_max_iter=400)
     solver = stepped_solver(scene, steps=3)
     s = solver.state
@@ -100,6 +106,10 @@ def test_fluid_without_free_surface_neither_fails_nor_hangs():
     assert solver.last.cg_residual <= scene.numerics.solver.cg_tol
 
     singular = stepped_solver(small_tank(closed=True, compressibility=0.0, cg_max_iter=400), steps=1)
+    # the solve cannot converge and says so (measured: 400 iterations, residual 2.0e-3), which is
+    # what the health check counts (warnings.cg_cap; a streak of such steps stops the run)
+    assert singular.last.cg_iterations == 400
+    assert singular.last.cg_residual > scene.numerics.solver.cg_tol
     assert singular.last.nonfinite == 0
     assert np.isfinite(singular.last.cg_residual)
     assert np.all(np.isfinite(singular.state.p.to_numpy()))

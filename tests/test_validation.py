@@ -1,5 +1,6 @@
 """Properties of the Martin & Moyce (1952) validation helpers in tmps.validation."""
 
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -41,11 +42,55 @@ def test_loaded_arrays_are_independent_copies():
     assert v.load_martin_moyce()["Z"][0] == pytest.approx(1.11)
 
 
-@pytest.mark.skipif(not SHARED.is_dir(), reason="shared/validation not beside the checkout")
-def test_packaged_csv_files_match_shared_copies():
-    pkg = Path(v.__file__).parent / "data"
-    for name in (v.SURGE_FRONT_FILE, v.COLUMN_HEIGHT_FILE):
-        assert (pkg / name).read_bytes() == (SHARED / name).read_bytes()
+DATA_FILES = {  # file -> (header, rows, (time, value) points read off the csv, cf. Martin & Moyce Tables 2 and 6)
+    v.SURGE_FRONT_FILE: (["T_t_sqrt_2g_over_a", "Z_x_over_a"], 15, [(0.41, 1.11), (2.51, 3.0), (3.33, 4.11)]),
+    v.COLUMN_HEIGHT_FILE: (["tau_t_sqrt_g_over_a", "H_h_over_n2a"], 17, [(0.56, 0.94), (2.0, 0.5), (7.4, 0.06)]),
+}
+
+
+def packaged_text(name):
+    """A data file as the installed package holds it (importlib.resources, not a path beside the tests)."""
+    f = resources.files("tmps").joinpath("data", name)
+    assert f.is_file(), f"tmps/data/{name} is not in the package"
+    return f.read_text(encoding="utf-8")
+
+
+@pytest.mark.parametrize("name", sorted(DATA_FILES))
+def test_packaged_csv_files_load_through_the_package_with_the_published_values(name):
+    """Parsed here with numpy, independently of tmps.validation's own parser."""
+    header, n_rows, points = DATA_FILES[name]
+    lines = [ln for ln in packaged_text(name).splitlines() if ln.strip() and not ln.startswith("#")]
+    assert [c.strip() for c in lines[0].split(",")] == header
+    data = np.array([[float(c) for c in ln.split(",")] for ln in lines[1:]])
+    assert data.shape == (n_rows, 2)
+    assert np.all(np.diff(data[:, 0]) > 0)  # monotone time
+    for t, value in points:
+        row = np.nonzero(data[:, 0] == t)[0]
+        assert row.size == 1 and data[row[0], 1] == value, (t, value)
+    # the module's loader returns the same numbers
+    d = v.load_martin_moyce()
+    t_key, y_key = ("T", "Z") if name == v.SURGE_FRONT_FILE else ("tau", "H")
+    assert np.array_equal(d[t_key], data[:, 0]) and np.array_equal(d[y_key], data[:, 1])
+
+
+def test_pyproject_ships_the_data_files_as_package_data():
+    """An editable install reads tmps/data from the source tree whatever pyproject says; a
+    wheel holds the files only if package-data names them."""
+    import tomllib
+
+    conf = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
+    assert "data/*.csv" in conf["tool"]["setuptools"]["package-data"]["tmps"]
+
+
+# An extra check where the shared folder exists beside the checkout (a developer's
+# machine; not a clean CI checkout).  The data are tested above in every case; this
+# only keeps the two copies in step, and its absence shows as a skip with this
+# reason in ``pytest -rs``, one per file, rather than passing silently.
+@pytest.mark.parametrize("name", sorted(DATA_FILES))
+def test_packaged_csv_files_are_byte_copies_of_shared_validation(name):
+    if not SHARED.is_dir():
+        pytest.skip(f"no {SHARED} beside this checkout: only the packaged copy was checked")
+    assert resources.files("tmps").joinpath("data", name).read_bytes() == (SHARED / name).read_bytes()
 
 
 def test_nondimensionalisation_uses_stated_scales():

@@ -3,20 +3,19 @@
 Every other module asks this one for the real type (``real()``) and never
 initialises Taichi itself.  Taichi allows one ``ti.init`` per process (a second
 call invalidates every field), so ``init`` is idempotent for the same settings
-and refuses different ones.
+(a call that leaves ``threads`` unset accepts the thread count in force) and
+refuses different ones.
 
-Choices
--------
-arch
-    ``cpu`` (default), ``cuda``, ``vulkan``, ``metal`` or ``gpu`` (any GPU).
-    Also read from the ``TMPS_ARCH`` environment variable.  Taichi silently
-    falls back to the CPU when a GPU backend is missing; we refuse instead,
-    naming the arch.
-precision
-    ``f64`` (default) or ``f32`` for the particle state.  The pressure solve is
-    always f64 (TAICHI.md: in f32 the true CG residual stalls at 1e-5).
-threads
-    CPU thread count (``cpu_max_num_threads``); None lets Taichi use all cores.
+    arch       ``cpu`` (default), ``cuda``, ``vulkan``, ``metal`` or ``gpu`` (any
+               GPU); also read from the ``TMPS_ARCH`` environment variable.
+               Taichi silently falls back to the CPU when a GPU backend is
+               missing; we refuse instead, naming the arch.
+    precision  ``f64`` (default) or ``f32`` for the particle state.  The
+               pressure solve is always f64: in f32 the true CG residual was
+               measured to stall at 1e-5 to 3e-4 while the recursive residual
+               claimed 1e-9.
+    threads    CPU thread count (``cpu_max_num_threads``); None lets Taichi use
+               all cores.
 """
 
 from __future__ import annotations
@@ -34,6 +33,8 @@ class BackendError(RuntimeError):
 
 @dataclass(frozen=True)
 class Backend:
+    """The Taichi settings in force: arch, precision of the particle state, CPU threads (None: all cores)."""
+
     arch: str
     precision: str
     threads: int | None

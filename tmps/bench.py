@@ -6,11 +6,13 @@
 
 Each ``--vary`` axis is varied one at a time from the base settings (the
 scene's defaults plus ``--set``).  The reference run is the base with, for
-each varied parameter, its most accurate value (smallest l0, dt, courant and
-cg_tol; f64), unless ``--reference`` says otherwise.  Every run is a separate
-``tmps run`` process (a precision or thread count needs its own ``ti.init``);
-``--jobs 2`` runs two at a time, each single-threaded, which on a 2-core
-machine beats one run on two threads for sweeps (TAICHI.md).
+each varied parameter, its most accurate value (smallest l0, dt, dt_max,
+courant and cg_tol; f64), unless ``--reference`` says otherwise.  Every run
+is a separate ``tmps run`` process (a precision or thread count needs its own
+``ti.init``); ``--jobs 2`` runs two at a time, each single-threaded, which on
+a 2-core machine beats one run on two threads for sweeps (measured with Taichi
+1.7.4: a parallel kernel launch costs about 0.1 ms on two threads, 0.015 ms on
+one pinned thread, and at 20k particles one thread beat two for every kernel).
 
 Written to DIR (default renders/bench/<scene>/): ``runs/<label>/`` (each
 run's outputs), ``bench.csv``, ``bench.md`` (the table) and ``bench.png``

@@ -4,23 +4,27 @@ Every particle of a scene sits on ONE global lattice anchored at the origin,
 so fluid and wall particles continue the same packing and an interior fluid
 particle next to a wall has exactly the lattice number density n0.
 
-Lattices (NOTES.md, section III.3)
+Lattices (paper section III.3)
     square     x = (i + 1/2) l0,               y = (j + 1/2) l0
     staggered  x = (i + 1/4 + (j mod 2)/2) l0, y = (j + 1/2) sqrt(3)/2 l0
                (triangular packing: every nearest neighbour at l0; each
-               particle stands for sqrt(3)/2 l0^2 of area) [our reading]
+               particle stands for sqrt(3)/2 l0^2 of area) [our reading of
+               paper III.3: the paper's staggered lattice of equal touching circles]
 
 Walls are regions of solid material.  A lattice point inside a solid becomes
     a pressure-wall particle (``WALL``) if it lies within ``wall_depth`` of an
         open lattice point (one inside the fluid-accessible region); these take
-        part in the pressure Poisson equation (NOTES.md, method item 8);
+        part in the pressure Poisson equation (the paper's "pressure wall
+        particles", section III);
     a dummy particle (``DUMMY``) if it lies within ``wall_depth + dummy_depth``;
         these only complete the number density;
     nothing, deeper than that.
-``wall_depth`` defaults to the largest pressure radius and ``dummy_depth`` to
-the number-density radius, so every fluid particle near a wall has full
-support for every interaction radius and every pressure-wall particle has a
-full number density.
+``scene.layout_for`` sets ``wall_depth`` to the largest pressure radius
+(re_grad, re_lap) and ``dummy_depth`` to the number-density radius, or more
+where the largest interaction radius reaches deeper, so every fluid particle
+near a wall has full support for every interaction radius and every
+pressure-wall particle has a full number density.  ``Layout``'s own defaults
+(4.0 and 2.1 l0) are the paper's pressure and number-density radii.
 """
 
 from __future__ import annotations
@@ -71,11 +75,13 @@ class Box:
     y1: float
 
     def contains(self, pts: np.ndarray) -> np.ndarray:
+        """Boolean mask of the points ``pts`` (M, 2) strictly inside the box."""
         return ((pts[:, 0] > self.x0) & (pts[:, 0] < self.x1)
                 & (pts[:, 1] > self.y0) & (pts[:, 1] < self.y1))
 
     @property
-    def bounds(self):
+    def bounds(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """((xmin, ymin), (xmax, ymax)) (m)."""
         return (self.x0, self.y0), (self.x1, self.y1)
 
 
@@ -89,10 +95,12 @@ class Ellipse:
     b: float
 
     def contains(self, pts: np.ndarray) -> np.ndarray:
+        """Boolean mask of the points ``pts`` (M, 2) strictly inside the ellipse."""
         return ((pts[:, 0] - self.xc) / self.a) ** 2 + ((pts[:, 1] - self.yc) / self.b) ** 2 < 1.0
 
     @property
-    def bounds(self):
+    def bounds(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """((xmin, ymin), (xmax, ymax)) (m)."""
         return (self.xc - self.a, self.yc - self.b), (self.xc + self.a, self.yc + self.b)
 
 
@@ -105,6 +113,7 @@ class ParticleSet:
     kind: np.ndarray
 
     def counts(self) -> dict[str, int]:
+        """Number of particles per kind name (fluid, wall, dummy)."""
         return {name: int(np.sum(self.kind == k)) for k, name in KIND_NAMES.items()}
 
     def __len__(self) -> int:
@@ -138,6 +147,12 @@ class Layout:
         return (self.wall_depth + self.dummy_depth + 1.0) * self.l0
 
     def build(self) -> ParticleSet:
+        """Classify the global lattice points of the regions (their bounding box padded by l0).
+
+        Fluid first, then pressure walls, then dummies, each in lattice order.
+        Raises ``ValueError`` when the layout has no regions, or walls but no
+        open region next to them.
+        """
         shapes = self.fluid + self.open + self.solid
         if not shapes:
             raise ValueError("the layout has no regions")

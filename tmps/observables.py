@@ -57,11 +57,19 @@ def kinetic_energy(state: dict, rho: float, area: float) -> float:
     return float(0.5 * rho * area * np.sum(state["vel"][fluid] ** 2))
 
 
+def potential_energy(state: dict, rho: float, area: float, gravity) -> float:
+    """Potential energy per unit depth (J/m) of the fluid in the gravity field (m/s^2):
+    -sum rho area g . x (0 at the origin)."""
+    fluid = state["kind"] == FLUID
+    return float(-rho * area * np.sum(state["pos"][fluid] @ np.asarray(gravity, dtype=np.float64)))
+
+
 class PressureProbe:
     """Pressure (Pa) at a fixed point, written to series.csv as ``name``.
 
     The value is ``probe_pressure``: the mean pressure of fluid particles within
-    ``radius`` (m; default 2.1 l0 of the run), weighted by 1 - r^2/radius^2."""
+    ``radius`` (m; no default, typically 2.1 l0, the number-density radius),
+    weighted by 1 - r^2/radius^2."""
 
     def __init__(self, name: str, point, radius: float):
         self.name, self.point, self.radius = name, (float(point[0]), float(point[1])), float(radius)

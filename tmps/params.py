@@ -121,6 +121,8 @@ COMMON: dict[str, Param] = {
     "quad_outer": Param(4.0, "l0", "outer radius of the quadrant-test annulus", (1.0, 6.0)),
     "quad_min": Param(8, "", "surface if some quadrant of the annulus holds this many particles or fewer",
                       (0, 100)),
+    "freeze_surface": Param(False, "", "keep the initial surface flags for the whole run (a diagnostic: "
+                            "isolates the flicker of the Dirichlet set)"),
     # -- pressure Poisson equation and its stabilisers
     "source": Param("mixed", "", "PPE source term: pnd = paper eq. 7 (number density, relaxed by relax); "
                     "mixed = Tanaka and Masunaga 2010 (velocity divergence + mixed_gamma x number density)",
@@ -248,9 +250,10 @@ class SurfaceRule:
     quad_inner: float  # l0
     quad_outer: float  # l0
     quad_min: int
+    freeze: bool  # keep the initial flags (diagnostic)
 
     FROM = {"rule": "surface_rule", "beta": "beta", "quad_inner": "quad_inner", "quad_outer": "quad_outer",
-            "quad_min": "quad_min"}
+            "quad_min": "quad_min", "freeze": "freeze_surface"}
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,9 @@
     4  free surface      density / quadrant rule                    (III.4)
     5  pressure          source, assembly, Dirichlet set, PCG solve (eq. 7)
     6  correction        pressure gradient -> u^{n+1}, x^{n+1}      (eq. 4)
-    7  boundary, health  fluid that left the domain is deactivated; the
-                         health figures of ``StepStats``
+    7  budget, boundary, the energy budget (work of pressure and surface
+       health            tension, flag flips); fluid that left the domain is
+                         deactivated; the health figures of ``StepStats``
 
 Every derived constant is computed once on the host (``Constants``); the
 pressure equation's storage and steps are ``PressureSystem``'s; the health
@@ -27,7 +28,7 @@ from dataclasses import dataclass
 import taichi as ti
 
 from .constants import Constants
-from .kernels import collision, correction, density, diagnostics, explicit, neighbours, surface
+from .kernels import collision, correction, density, diagnostics, energy, explicit, neighbours, surface
 from .kernels.weight import WEIGHTS
 from .particles import ParticleState
 from .pressure_system import PressureSystem, SolveInfo
@@ -45,6 +46,17 @@ class StepStats:
     nonfinite: int = 0  # active particles with a NaN or inf in position, velocity or pressure
     max_speed: float = 0.0  # m/s, over fluid particles at the end of the step
     max_density_ratio: float = 0.0  # max n*/n0 over fluid particles (stage 3)
+
+
+@dataclass
+class EnergyBudget:
+    """Work done on the fluid since t = 0 (J/m, per unit depth) and flag flips
+    (``kernels/energy.py``): where the energy of a run comes from."""
+
+    work_pressure_surface: float = 0.0  # pressure correction on particles judged at the free surface
+    work_pressure_interior: float = 0.0  # pressure correction on the other fluid particles
+    work_surface_tension: float = 0.0  # surface-tension force
+    surface_flips: int = 0  # surface flags that changed from one step to the next
 
 
 class Solver:
@@ -72,6 +84,9 @@ class Solver:
             self.surface_tension = SurfaceTension(self.state.count, c, self.phys.sigma, self.num.radii.re_st,
                                                   self.num.l0, self.wk)
         self.last = StepStats()
+        self.budget = EnergyBudget()
+        self.surface_prev = ti.field(ti.i32, self.state.count)  # last step's flags, for the flip count
+        self.mass = self.phys.rho * c.cell_area  # kg/m, one particle per unit depth
         # the domain box widened by half a spacing: a fluid particle outside no longer touches it
         h = 0.5 * self.num.l0
         self._inside_lo, self._inside_hi = ti.math.vec2(d.x0 - h, d.y0 - h), ti.math.vec2(d.x1 + h, d.y1 + h)
@@ -133,6 +148,18 @@ class Solver:
                                      c.gradient_coefficient(dt), s.dvel)
         correction.apply_velocity_change(s.pos, s.vel, s.kind, s.dvel, dt)
 
+    def account_energy(self, dt: float) -> None:
+        """Stage 7a: add this step's work (pressure on surface and interior particles,
+        surface tension) and flag flips to the energy budget (``kernels/energy.py``)."""
+        s, st = self.state, self.surface_tension
+        w = energy.step_work(s.vel, s.dvel, st.acc if st is not None else s.acc, s.kind, s.surface,
+                             self.surface_prev, st is not None, self.mass, dt)
+        b = self.budget
+        b.work_pressure_surface += float(w[0])
+        b.work_pressure_interior += float(w[1])
+        b.work_surface_tension += float(w[2])
+        b.surface_flips += int(w[3])
+
     def boundary_and_health(self, solve: SolveInfo) -> StepStats:
         """Stage 7: count non-finite particles, deactivate fluid that left the domain, and
         take the health figures (the policy is ``tmps.health``'s)."""
@@ -149,6 +176,7 @@ class Solver:
         self.nl.build(self.state.pos, self.state.kind)
         self.number_density()
         self.judge_surface()
+        self.surface_prev.copy_from(self.state.surface)
         self.last = StepStats(max_speed=self.max_speed())
 
     def step(self, dt: float) -> StepStats:
@@ -172,15 +200,17 @@ class Solver:
             self.refresh_neighbours()
         with T("number_density"):  # 3 n* at x*
             self.number_density()
-        with T("surface"):  # 4 free-surface judgement
-            self.judge_surface()
+        if not self.num.surface.freeze:
+            with T("surface"):  # 4 free-surface judgement (freeze_surface: keep the initial flags)
+                self.judge_surface()
         with T("pressure_build"):  # 5a-c source, assembly, Dirichlet set
             self.build_pressure_equation(dt)
         with T("pressure_solve"):  # 5d PCG
             solve = self.solve_pressure()
         with T("correction"):  # 6 pressure gradient -> u^{n+1}, x^{n+1}
             self.correct(dt)
-        with T("boundary"):  # 7 deactivation, health figures
+        with T("boundary"):  # 7 energy budget, deactivation, health figures
+            self.account_energy(dt)
             self.last = self.boundary_and_health(solve)
         return self.last
 
@@ -189,7 +219,9 @@ class Solver:
         """Everything the solver needs to continue bit for bit: particle state, the
         pressure warm start, the neighbour list and the last step's figures."""
         return dict(self.state.host(), p_solve=self.pressure.p_solve.to_numpy(), **self.nl.dump(),
-                    cg_iterations=self.last.cg_iterations, cg_residual=self.last.cg_residual)
+                    cg_iterations=self.last.cg_iterations, cg_residual=self.last.cg_residual,
+                    surface_prev=self.surface_prev.to_numpy(),
+                    **{"budget_" + k: v for k, v in vars(self.budget).items()})
 
     def restore_state(self, data: dict) -> None:
         """Inverse of ``dump_state``."""
@@ -199,6 +231,8 @@ class Solver:
         self.state.load(data)
         self.pressure.p_solve.from_numpy(data["p_solve"].astype("float64"))
         self.nl.restore(data)
+        self.surface_prev.from_numpy(data["surface_prev"].astype("int32"))
+        self.budget = EnergyBudget(**{k: type(v)(data["budget_" + k]) for k, v in vars(EnergyBudget()).items()})
         self.last = StepStats(cg_iterations=int(data["cg_iterations"]), cg_residual=float(data["cg_residual"]),
                               max_speed=self.max_speed())
 

@@ -1,4 +1,4 @@
-"""The surface-tension stage (paper III.2, eqs. 8 to 14 as restored in NOTES.md;
+"""The surface-tension stage (paper III.2, eqs. 8 to 14; after
 Himeno and Watanabe 1999): host side.
 
 The Solver builds this stage only when the scene's sigma > 0, so a scene

@@ -3,9 +3,9 @@
 Experiment: a water column of width ``a`` and height ``2a`` (n^2 = 2),
 ``a = 2.25 in = 0.05715 m``, collapsing along a horizontal floor; back wall at
 x = 0.  Martin, J. C. & Moyce, W. J. (1952) Phil. Trans. R. Soc. A 244:312-324,
-doi:10.1098/rsta.1952.0006.  The numbers ("Table 2 and 6") are shipped in
-``tmps/data/`` (copies of ``shared/validation/``; their ``#`` header lines
-state the provenance).
+doi:10.1098/rsta.1952.0006.  The numbers (the paper's Tables 2 and 6, as
+transcribed in the Ocellaris project's ``scripts/plot_dam_break.py``) are
+shipped in ``tmps/data/``; the files' ``#`` header lines state the provenance.
 
 Nondimensionalisation (as stated in the data files):
 
@@ -22,7 +22,7 @@ use different time scales) and it *delays the simulation*: experimental time
 ``t`` is compared with simulated time ``t - time_shift_s``.  Before its first
 sample the simulated quantity is taken equal to its first sample (the column
 at rest before release), so the simulated series should start at the release,
-``t_sim[0] = 0``.  Always report the shift used (see :func:`best_time_shift`).
+``t_sim[0] = 0``.  Always report the shift used (see ``best_time_shift``).
 """
 
 from __future__ import annotations
@@ -30,7 +30,6 @@ from __future__ import annotations
 import functools
 import re
 from importlib import resources
-from typing import Dict, List, Tuple
 
 import numpy as np
 
@@ -60,12 +59,12 @@ _COVER_RTOL = 1e-9
 # --------------------------------------------------------------------------
 # data loading
 # --------------------------------------------------------------------------
-def _read_data_file(name: str) -> Tuple[List[str], List[str], np.ndarray]:
+def _read_data_file(name: str) -> tuple[list[str], list[str], np.ndarray]:
     """Parse one shipped csv: ('#' comment lines, header column names, (rows, 2) float array)."""
     text = resources.files(__package__ or "tmps").joinpath("data").joinpath(name).read_text(encoding="utf-8")
-    comments: List[str] = []
+    comments: list[str] = []
     header = None
-    rows: List[List[float]] = []
+    rows: list[list[float]] = []
     for line in text.splitlines():
         s = line.strip()
         if not s:
@@ -83,7 +82,7 @@ def _read_data_file(name: str) -> Tuple[List[str], List[str], np.ndarray]:
     return comments, header, np.array(rows, dtype=np.float64)
 
 
-def _stated_a(comments: List[str], name: str) -> float:
+def _stated_a(comments: list[str], name: str) -> float:
     """The column width stated in the comments as '(0.05715 m)', m."""
     for c in comments:
         m = re.search(r"\(\s*([0-9]*\.?[0-9]+)\s*m\s*\)", c)
@@ -92,22 +91,18 @@ def _stated_a(comments: List[str], name: str) -> float:
     raise ValueError(f"{name}: no column width '(<a> m)' stated in the comment lines")
 
 
-def load_martin_moyce() -> Dict[str, object]:
+def load_martin_moyce() -> dict[str, object]:
     """Load the Martin & Moyce (1952) n^2 = 2 data shipped with the package.
 
-    Returns
-    -------
-    dict with
-        ``"T"``, ``"Z"`` : (15,) float arrays, surge front, T = t*sqrt(2g/a) and Z = x_front/a
-        (dimensionless), increasing in T;
-        ``"tau"``, ``"H"`` : (17,) float arrays, residual column height at the back
-        wall, tau = t*sqrt(g/a) and H = h/(2a) (dimensionless), increasing in tau;
-        ``"a"`` : float, column width stated in the files, m (0.05715);
-        ``"n2"`` : float, height/width ratio squared (2.0);
-        ``"surge_columns"``, ``"height_columns"`` : header names as in the files;
-        ``"surge_comments"``, ``"height_comments"`` : the '#' provenance lines.
-
-    Fresh arrays are returned on every call (safe to modify).
+    The dict holds ``"T"``, ``"Z"``: (15,) float arrays of the surge front,
+    T = t*sqrt(2g/a) and Z = x_front/a (dimensionless), increasing in T;
+    ``"tau"``, ``"H"``: (17,) float arrays of the residual column height at
+    the back wall, tau = t*sqrt(g/a) and H = h/(2a) (dimensionless),
+    increasing in tau; ``"a"``: the column width stated in the files (m,
+    0.05715); ``"n2"``: the height/width ratio squared (2.0);
+    ``"surge_columns"``, ``"height_columns"``: the header names as in the
+    files; ``"surge_comments"``, ``"height_comments"``: the '#' provenance
+    lines.  Fresh arrays are returned on every call (safe to modify).
     """
     (s_com, s_head, s), (h_com, h_head, h), a = _parsed()
     return {
@@ -137,12 +132,12 @@ def _parsed():
     return surge, height, a_s
 
 
-def _exp_surge() -> Tuple[np.ndarray, np.ndarray]:
+def _exp_surge() -> tuple[np.ndarray, np.ndarray]:
     s = _parsed()[0][2]
     return s[:, 0], s[:, 1]
 
 
-def _exp_height() -> Tuple[np.ndarray, np.ndarray]:
+def _exp_height() -> tuple[np.ndarray, np.ndarray]:
     h = _parsed()[1][2]
     return h[:, 0], h[:, 1]
 
@@ -150,39 +145,28 @@ def _exp_height() -> Tuple[np.ndarray, np.ndarray]:
 # --------------------------------------------------------------------------
 # nondimensionalisation
 # --------------------------------------------------------------------------
-def nondimensionalise_surge(t, x_front, a: float, g: float) -> Tuple[np.ndarray, np.ndarray]:
+def nondimensionalise_surge(t, x_front, a: float, g: float) -> tuple[np.ndarray, np.ndarray]:
     """Surge-front scaling of Martin & Moyce for an n^2 = 2 column.
 
-    Parameters
-    ----------
-    t : array_like, s (time since release).
-    x_front : array_like, m, leading-edge position measured from the back wall
-        (not from the domain origin, if those differ).
-    a : float, m, initial column width.
-    g : float, m/s^2, gravitational acceleration (magnitude).
-
-    Returns
-    -------
-    (T, Z) : float arrays, T = t*sqrt(2 g / a), Z = x_front / a (dimensionless).
+    Returns the float arrays (T, Z), T = t*sqrt(2 g / a) and Z = x_front / a
+    (dimensionless), of t (array-like, s since the release) and x_front
+    (array-like, m: the leading edge measured from the back wall, not from the
+    domain origin if those differ); a is the initial column width (m), g the
+    magnitude of gravity (m/s^2).
     """
     t = np.asarray(t, dtype=np.float64)
     x_front = np.asarray(x_front, dtype=np.float64)
     return t * np.sqrt(2.0 * g / a), x_front / a
 
 
-def nondimensionalise_height(t, h, a: float, g: float) -> Tuple[np.ndarray, np.ndarray]:
+def nondimensionalise_height(t, h, a: float, g: float) -> tuple[np.ndarray, np.ndarray]:
     """Residual-column-height scaling of Martin & Moyce for an n^2 = 2 column.
 
-    Parameters
-    ----------
-    t : array_like, s (time since release).
-    h : array_like, m, height of the liquid at the back wall (x = 0) above the floor.
-    a : float, m, initial column width (initial height is 2a).
-    g : float, m/s^2, gravitational acceleration (magnitude).
-
-    Returns
-    -------
-    (tau, H) : float arrays, tau = t*sqrt(g / a), H = h / (2 a) (dimensionless).
+    Returns the float arrays (tau, H), tau = t*sqrt(g / a) and H = h / (2 a)
+    (dimensionless), of t (array-like, s since the release) and h (array-like,
+    m: the height of the liquid at the back wall x = 0 above the floor); a is
+    the initial column width (m; the initial height is 2a), g the magnitude of
+    gravity (m/s^2).
     """
     t = np.asarray(t, dtype=np.float64)
     h = np.asarray(h, dtype=np.float64)
@@ -192,7 +176,8 @@ def nondimensionalise_height(t, h, a: float, g: float) -> Tuple[np.ndarray, np.n
 # --------------------------------------------------------------------------
 # error metrics
 # --------------------------------------------------------------------------
-def _sim_series(t_sim, y_sim, what: str) -> Tuple[np.ndarray, np.ndarray]:
+def _sim_series(t_sim, y_sim, what: str) -> tuple[np.ndarray, np.ndarray]:
+    """t_sim and y_sim as float arrays; ValueError unless 1-D, of equal length >= 2, finite, t_sim strictly increasing."""
     t_sim = np.asarray(t_sim, dtype=np.float64)
     y_sim = np.asarray(y_sim, dtype=np.float64)
     if t_sim.ndim != 1 or t_sim.shape != y_sim.shape or t_sim.size < 2:
@@ -225,23 +210,17 @@ def surge_front_error(t_sim, x_front_sim, a: float, g: float, T_max: float = 3.0
 
     ``mean_i |Z_sim(T_i) - Z_i| / Z_i`` over the experimental points with
     ``T_i <= T_max``, where ``Z_sim`` is the simulated curve, delayed by
-    ``time_shift_s``, linearly interpolated (``np.interp``) at the experimental T_i.
+    ``time_shift_s``, linearly interpolated (``np.interp``) at the experimental
+    T_i; dimensionless (0.1 = 10 %).
 
-    Parameters
-    ----------
-    t_sim : array_like (M,), s, strictly increasing simulation times (start at the release, 0).
-    x_front_sim : array_like (M,), m, front position from the back wall.
-    a : float, m, column width of the simulation (the comparison is in scaled units,
-        so a need not equal 0.05715 m).
-    g : float, m/s^2.
-    T_max : float, dimensionless, last experimental T compared.  The default 3.0
-        keeps the front before x = 4a (the usual tank length in MPS/SPH set-ups).
-    time_shift_s : float, s, delay applied to the simulation (``t_sim + time_shift_s``
-        is compared with experimental time); see the module docstring.
-
-    Returns
-    -------
-    float, dimensionless (0.1 = 10 %).
+    t_sim (M,) are the simulation times (s), strictly increasing from the
+    release (0); x_front_sim (M,) the front position from the back wall (m);
+    a the column width of the simulation (m; the comparison is in scaled
+    units, so a need not equal 0.05715 m); g in m/s^2.  T_max
+    (dimensionless) is the last experimental T compared: the default 3.0
+    keeps the front before x = 4a (the usual tank length in MPS/SPH set-ups).
+    time_shift_s (s) delays the simulation: ``t_sim + time_shift_s`` is
+    compared with experimental time (see the module docstring).
 
     Raises ``ValueError`` if the (shifted) simulation ends before the last compared
     experimental point, or on malformed input.
@@ -258,23 +237,16 @@ def column_height_error(t_sim, h_sim, a: float, g: float, tau_max: float = 3.0,
 
     ``mean_i |H_sim(tau_i) - H_i| / H_i`` over the experimental points with
     ``tau_i <= tau_max``, ``H_sim`` = simulated curve delayed by ``time_shift_s``
-    and linearly interpolated at tau_i.
+    and linearly interpolated at tau_i; dimensionless.
 
-    Parameters
-    ----------
-    t_sim : array_like (M,), s, strictly increasing simulation times (start at the release, 0).
-    h_sim : array_like (M,), m, liquid height at the back wall x = 0.
-    a : float, m, column width of the simulation.
-    g : float, m/s^2.
-    tau_max : float, dimensionless, last experimental tau compared.  The default 3.0
-        (H >= 0.28) avoids the late tail where H -> 0 makes relative errors blow up;
-        lower it if a wave reflected from the far wall returns to x = 0 earlier.
-    time_shift_s : float, s, delay applied to the simulation (same meaning and unit
-        as in :func:`surge_front_error`).
-
-    Returns
-    -------
-    float, dimensionless.
+    t_sim (M,) are the simulation times (s), strictly increasing from the
+    release (0); h_sim (M,) the liquid height at the back wall x = 0 (m); a
+    the column width of the simulation (m); g in m/s^2.  tau_max
+    (dimensionless) is the last experimental tau compared: the default 3.0
+    (the compared points have H >= 0.33) avoids the late tail where H -> 0
+    makes relative errors blow up; lower it if a wave reflected from the far
+    wall returns to x = 0 earlier.  time_shift_s (s) delays the simulation, as
+    in ``surge_front_error``.
 
     Raises ``ValueError`` if the (shifted) simulation ends before the last compared
     experimental point, or on malformed input.
@@ -287,8 +259,11 @@ def column_height_error(t_sim, h_sim, a: float, g: float, tau_max: float = 3.0,
 
 def best_time_shift(t_sim, x_front_sim, a: float, g: float, T_max: float = 3.0,
                     max_shift_s: float = 0.05, n_grid: int = 201,
-                    xtol_s: float = 1e-7) -> Tuple[float, float]:
-    """Time shift in [0, max_shift_s] (s) minimising :func:`surge_front_error`.
+                    xtol_s: float = 1e-7) -> tuple[float, float]:
+    """Time shift in [0, max_shift_s] (s) minimising ``surge_front_error``.
+
+    Returns (shift_s, error): the delay (s) and the surge-front error
+    (dimensionless) at it.
 
     The experiment's gate took a finite time to lift, so an instantaneous-release
     simulation runs ahead of the measurements; a small delay of the simulation is
@@ -304,17 +279,11 @@ def best_time_shift(t_sim, x_front_sim, a: float, g: float, T_max: float = 3.0,
     This finds the global minimum provided no deeper minimum is narrower than the
     grid spacing (0.25 ms for the defaults).
 
-    Parameters
-    ----------
-    t_sim, x_front_sim, a, g, T_max : as in :func:`surge_front_error` (s, m, m, m/s^2, -).
-    max_shift_s : float, s, upper bound of the searched delay (default 0.05 s,
-        i.e. about 0.93 in T units for a = 0.05715 m).
-    n_grid : int, number of grid shifts (>= 3).
-    xtol_s : float, s, final bracket width of the refinement.
-
-    Returns
-    -------
-    (shift_s, error) : the delay in s and the surge-front error (dimensionless) at it.
+    t_sim, x_front_sim, a, g and T_max are as in ``surge_front_error`` (s, m,
+    m, m/s^2, dimensionless); max_shift_s (s) bounds the searched delay
+    (default 0.05 s, about 0.93 in T units for a = 0.05715 m); n_grid is the
+    number of grid shifts (at least 3); xtol_s (s) the final bracket width of
+    the refinement.  ``ValueError`` also for max_shift_s < 0 or n_grid < 3.
     """
     if not max_shift_s >= 0.0:
         raise ValueError("max_shift_s must be >= 0")

@@ -1,4 +1,5 @@
-"""Pressure gradient and the velocity / position correction (NOTES.md items 4, 7).
+"""Pressure gradient and the velocity / position correction (paper eq. 4 and the
+correction that ends the semi-implicit step, paper section III).
 
     <grad p>_i = (d / n0) sum_j (p_j - p_hat_i) x_ij w(r_ij) / r_ij^2   (paper eq. 4)
 

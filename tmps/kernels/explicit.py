@@ -1,4 +1,5 @@
-"""Explicit prediction (NOTES.md method item 7): viscosity, gravity, external force.
+"""Explicit prediction, the first half of the paper's semi-implicit step (section
+III): viscosity, gravity, external force.
 
 Viscosity is the MPS Laplacian model (paper eq. 5 applied to u):
     <lap u>_i = (2d / (lambda n0)) sum_j (u_j - u_i) w(r_ij)     at re = re_visc,

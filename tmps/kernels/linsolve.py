@@ -2,9 +2,10 @@
 
 A is symmetric positive (semi-)definite, stored as off-diagonals in the
 neighbour-list slots plus a diagonal (see pressure.py).  The whole iteration runs in ONE serialized
-kernel: on these 2-core CPUs a kernel launch costs about 0.1 ms, more than a
-CG iteration's arithmetic at small N (TAICHI.md), and serial dot products are
-deterministic.
+kernel: on 2-core CPUs a parallel kernel launch was measured at about 0.1 ms
+(Taichi 1.7.4, 2 threads), more than a CG iteration's arithmetic at small N,
+and a whole CG loop as one serialized kernel was the fastest solver measured;
+serial dot products are also deterministic.
 
 Preconditioners
     jacobi  ``pcg_jacobi``: M = D = diag(A) (baseline).
@@ -15,9 +16,10 @@ Preconditioners
             on A^ = (D/w + L)^-1 A (D/w + U)^-1, whose product costs one
             backward and one forward sweep over half the entries each, i.e.
             about one matrix-vector product per iteration.
-Convergence: ||b - A x|| <= tol ||b|| on the true residual, which is computed
-at the end and reported (the SSOR solver iterates on the transformed residual
-and tightens its internal target until the true residual meets ``tol``).
+Convergence: the target is ||b - A x|| <= tol ||b||.  The Jacobi solver stops
+when its recursive residual meets it; the SSOR solver iterates on the
+transformed residual and tightens its internal target until the true residual
+meets ``tol``.  Both compute the true residual at the end and report it.
 """
 
 import taichi as ti

@@ -1,4 +1,5 @@
-"""The pressure Poisson equation (paper eq. 7, restored in NOTES.md):
+"""The pressure Poisson equation (paper eq. 7, garbled in the scan, restored to the
+standard MPS form of Koshizuka and Oka 1996):
 
     <lap p>_i = -(gamma rho / dt^2) (n*_i - n0) / n0
 

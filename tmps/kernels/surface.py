@@ -5,7 +5,7 @@ quadrant  split the annulus r_in <= r < r_out around i into the quadrants
           (+,+), (+,-), (-,-), (-,+) of x_ij; surface if some quadrant holds
           quad_min particles or fewer                    (paper III.4)
 and       density and quadrant: the annulus vetoes false surface particles
-          [our reading, NOTES.md]
+          [our reading of paper III.4]
 
 Pressure-wall particles are judged by the same rule, except that with the
 quadrant rule alone they use the density rule: the dummy layers end one

@@ -1,5 +1,6 @@
-"""Surface tension (paper III.2, eqs. 8 to 14 as restored in NOTES.md; after
-Himeno and Watanabe 1999), in three kernels.
+"""Surface tension (paper III.2, eqs. 8 to 14, after Himeno and Watanabe 1999;
+the scan of eqs. 10 to 14 is garbled, so their forms below are [our reading
+of paper III.2]), in three kernels.
 
 1. ``outer_layer``: the surface particles of the model.  A particle takes part
    ("outer") if it is a fluid or pressure-wall particle judged at the free
@@ -33,7 +34,7 @@ Himeno and Watanabe 1999), in three kernels.
    so |F_i| = sigma sin(angle p1 x_i p2): on a circle of radius R with
    surface spacing s it is sigma s / R, the Laplace pressure sigma / R on the
    arc s the particle stands for.  The cos(theta) projection of eqs. 13 and
-   14 (a wall contact angle) is not applied [our reading, NOTES.md].
+   14 (a wall contact angle) is not applied [our reading of paper III.2].
 
 3. ``spread_force``: F_i is shared, total conserved, between i and the fluid
    particles j beneath it (|x_ij| < r_s and x_ij within 60 degrees of the
@@ -64,7 +65,8 @@ def circle_curvature(p1, x, p2):
     """Curvature (1/m) of the circle through the points p1, x, p2 (m).
 
     kappa = 4 A / (|p1 - x| |p2 - x| |p2 - p1|) with A the triangle's area
-    (paper eq. 12 as restored in NOTES.md); 0 for collinear or coincident points.
+    (paper eq. 12, garbled in the scan [our reading of paper III.2]); 0 for
+    collinear or coincident points.
     """
     u = p1 - x
     v = p2 - x
@@ -137,8 +139,8 @@ def surface_tension_force(pos: ti.template(), kind: ti.template(), outer: ti.tem
 
     outer: the flags of ``outer_layer``; r_st: partner search radius (m);
     sigma: N/m.  partners_i = the number of partners found (-1 for particles
-    that are not fluid outer particles).  Paper eqs. 8 to 12 (NOTES.md;
-    Himeno and Watanabe 1999).
+    that are not fluid outer particles).  Paper eqs. 8 to 12 ([our reading of
+    paper III.2]; Himeno and Watanabe 1999).
     """
     for i in pos:
         f = ti.Vector([0.0, 0.0])

@@ -3,7 +3,7 @@
 paper   w(r) = 1 - r^2/re^2        for r < re   (paper eq. 1)
 classic w(r) = re/r - 1            for r < re   (Koshizuka and Oka 1996)
 
-n0 (NOTES.md item 2) and lambda (item 5) are taken from an interior particle
+n0 (paper eq. 2) and lambda (paper eq. 5) are taken from an interior particle
 of the perfect initial lattice, once per interaction radius, on the host.
 """
 
@@ -54,7 +54,7 @@ class LatticeConstants:
 
 
 def lattice_constants(lattice: str, l0: float, re_l0: float, weight: str) -> LatticeConstants:
-    """n0 and lambda for radius ``re_l0`` (in l0) from the perfect lattice (NOTES.md 2, 5)."""
+    """n0 and lambda for radius ``re_l0`` (in l0) from the perfect lattice (paper eqs. 2, 5)."""
     re = re_l0 * l0
     span = re + 2 * l0
     pts = geometry.lattice_points(lattice, l0, (-span, -span), (span, span))

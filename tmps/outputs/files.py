@@ -1,7 +1,11 @@
 """Atomic file writes: write to a temporary name in the same folder, then rename.
 
 A crash or a kill therefore never leaves a half-written output file: a reader
-sees either the previous complete version or the new one.
+sees either the previous complete version or the new one.  The folder is
+created if missing.  ``atomic_write_bytes`` (and the text, json and npz
+writers built on it) also fsyncs the file before the rename; ``atomic_path``
+does not, so what its writer wrote survives a killed process but not
+necessarily a power loss.  Neither fsyncs the folder.
 """
 
 from __future__ import annotations
@@ -54,15 +58,17 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
             os.unlink(tmp)
 
 
-def atomic_write_text(path, text: str) -> None:
+def atomic_write_text(path: str | os.PathLike, text: str) -> None:
+    """Write ``text`` to ``path`` atomically, UTF-8 encoded."""
     atomic_write_bytes(path, text.encode("utf-8"))
 
 
-def atomic_write_json(path, obj) -> None:
+def atomic_write_json(path: str | os.PathLike, obj) -> None:
+    """Write ``obj`` to ``path`` atomically as indented JSON (numpy scalars and arrays, paths allowed)."""
     atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False, default=_json_default) + "\n")
 
 
-def atomic_savez(path, compress: bool = True, **arrays) -> None:
+def atomic_savez(path: str | os.PathLike, compress: bool = True, **arrays) -> None:
     """``np.savez_compressed`` (or ``np.savez``) to ``path`` atomically."""
     buf = io.BytesIO()
     (np.savez_compressed if compress else np.savez)(buf, **arrays)

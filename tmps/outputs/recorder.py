@@ -14,6 +14,7 @@ import math
 from pathlib import Path
 
 from .. import checkpoint
+from .. import observables as obs
 from ..schedule import EPS_T, Schedule
 from .series import SeriesWriter
 from .snapshots import SnapshotWriter, list_snapshots, load_snapshot
@@ -91,9 +92,17 @@ class Recorder:
 
     # -- the parts ------------------------------------------------------------
     def _row(self, clock, host: dict) -> dict:
-        sc, last = self.scene, self.solver.last
+        sc, solver = self.scene, self.solver
+        last, budget, rho, area = solver.last, solver.budget, sc.physics.rho, solver.const.cell_area
         row = {"t": clock.t, "step": clock.step, "dt": clock.dt, "cg_iterations": last.cg_iterations,
-               "cg_residual": last.cg_residual, "max_speed": self.solver.max_speed()}
+               "cg_residual": last.cg_residual, "max_speed": solver.max_speed(),
+               "kinetic_energy": obs.kinetic_energy(host, rho, area),
+               "potential_energy": obs.potential_energy(host, rho, area, sc.physics.gravity),
+               "work_pressure_surface": budget.work_pressure_surface,
+               "work_pressure_interior": budget.work_pressure_interior,
+               "surface_flips": budget.surface_flips}
+        if solver.surface_tension is not None:
+            row["work_surface_tension"] = budget.work_surface_tension
         if sc.observables is not None:
             row.update(sc.observables(host))
         for probe in sc.probes:

@@ -4,7 +4,8 @@ Rows are kept in memory and the whole file is rewritten atomically on
 ``flush`` (every few seconds of wall time and at the end), so the file on disk
 is always complete.  Columns: ``t`` (s), ``step``, ``dt`` (s),
 ``cg_iterations``, ``cg_residual``, ``max_speed`` (m/s), then the scene's
-observables in the order the scene returns them.
+observables in the order the scene returns them, then one column per probe
+(``Scene.probes``).
 """
 
 from __future__ import annotations
@@ -19,6 +20,9 @@ from .files import atomic_write_text
 
 
 class SeriesWriter:
+    """The rows of one run's series.csv; ``add`` rewrites the file when more than
+    ``flush_every_s`` s of wall time have passed since the last write."""
+
     def __init__(self, path: str | Path, flush_every_s: float = 2.0):
         self.path = Path(path)
         self.columns: list[str] | None = None
@@ -27,6 +31,8 @@ class SeriesWriter:
         self._last_flush = time.monotonic()
 
     def add(self, row: dict) -> None:
+        """Append one row (column name -> number); the first row fixes the columns, a later
+        row lacking one of them raises ``KeyError`` (extra keys are ignored)."""
         if self.columns is None:
             self.columns = list(row)
         missing = [c for c in self.columns if c not in row]
@@ -37,6 +43,7 @@ class SeriesWriter:
             self.flush()
 
     def flush(self) -> None:
+        """Rewrite the whole file atomically (nothing before the first row)."""
         if self.columns is None:
             return
         atomic_write_text(self.path, ",".join(self.columns) + "\n" + "\n".join(self.lines) + "\n")
@@ -53,6 +60,7 @@ class SeriesWriter:
 
 
 def _fmt(v) -> str:
+    """A csv cell: integers as integers, other numbers as ``repr(float)`` (exact), NaN as ``nan``."""
     if isinstance(v, (int, np.integer)) and not isinstance(v, bool):
         return str(int(v))
     v = float(v)

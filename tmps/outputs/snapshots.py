@@ -16,24 +16,32 @@ import numpy as np
 from .files import atomic_savez
 
 
+# the particle-state arrays of a snapshot (ParticleState.host() returns exactly these)
+STATE_ARRAYS = ("pos", "vel", "p", "n", "kind", "surface")
+
 class SnapshotWriter:
+    """Writes ``folder/snap_NNNNNN.npz``, numbered from ``index`` (0, or the count kept on resume)."""
+
     def __init__(self, folder: str | Path, l0: float):
         self.folder = Path(folder)
         self.l0 = float(l0)
         self.index = 0
 
     def write(self, t: float, step: int, state: dict) -> Path:
+        """Write the arrays of ``state`` (``ParticleState.host()`` names) at time t (s); return the path."""
         path = self.folder / f"snap_{self.index:06d}.npz"
         atomic_savez(path, t=np.float64(t), step=np.int64(step), l0=np.float64(self.l0),
-                     **{k: state[k] for k in ("pos", "vel", "p", "n", "kind", "surface")})
+                     **{k: state[k] for k in STATE_ARRAYS})
         self.index += 1
         return path
 
 
 def list_snapshots(run_dir: str | Path) -> list[Path]:
+    """The snapshot files of a run directory, in time order."""
     return sorted((Path(run_dir) / "snapshots").glob("snap_*.npz"))
 
 
 def load_snapshot(path: str | Path) -> dict[str, np.ndarray]:
+    """All arrays of one snapshot file, loaded into memory."""
     with np.load(path) as z:
         return {k: z[k] for k in z.files}

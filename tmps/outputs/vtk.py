@@ -2,8 +2,8 @@
 
 Only numpy and the standard library are used (no ``vtk`` / ``meshio``).
 
-File format written by :func:`write_vtu`
-----------------------------------------
+The file ``write_vtu`` writes:
+
 * ``<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian"
   header_type="UInt64">`` with one ``<Piece>``.
 * Every ``DataArray`` is ``format="binary"``: **inline**, uncompressed, base64.
@@ -18,16 +18,17 @@ File format written by :func:`write_vtu`
   (UInt8).
 * PointData: ``pressure`` (Float64, Pa), ``velocity`` (Float64, 3 components,
   m/s, z = 0), ``number_density`` (Float64, dimensionless particle number
-  density), ``kind`` (Int8: 0 fluid, 1 pressure wall, 2 dummy wall),
-  ``surface`` (UInt8: 1 = free-surface particle).
+  density), ``kind`` (Int8: 0 fluid, 1 pressure wall, 2 dummy wall,
+  3 deactivated), ``surface`` (UInt8: 1 = free-surface particle).
 * Optional FieldData ``TimeValue`` (Float64, 1 tuple, s): ParaView uses it as
   the time of a lone .vtu; inside a .pvd the ``timestep`` attribute wins.
 
-All files are written atomically: the bytes go to a temporary file in the
-target's directory which is then ``os.replace``-d onto the target, so a reader
-(or a killed run) never sees a half-written file.  This protects against the
-process being killed; it does not ``fsync``, so it is not a durability
-guarantee against power loss.
+All files are written atomically (``outputs.files.atomic_write_bytes``): the
+bytes go to a temporary file in the target's directory (created if missing),
+are ``fsync``-ed and then ``os.replace``-d onto the target, so a reader (or a
+killed run) never sees a half-written file.  The directory itself is not
+fsync-ed, so after a power loss the last rename may be lost (the previous
+version of the file then remains).
 """
 
 from __future__ import annotations
@@ -36,7 +37,6 @@ import base64
 import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
-from typing import Dict, List, Tuple, Union
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
@@ -45,7 +45,7 @@ from .files import atomic_write_bytes
 
 __all__ = ["write_vtu", "read_vtu", "PvdWriter", "read_pvd", "VTK_VERTEX"]
 
-PathLike = Union[str, "os.PathLike[str]"]
+PathLike = str | os.PathLike[str]
 
 #: VTK cell type id of a single-point cell.
 VTK_VERTEX = 1
@@ -95,25 +95,16 @@ def _check_1d(name: str, a, n: int) -> np.ndarray:
 def write_vtu(path: PathLike, pos, vel, p, n, kind, surface, t: float | None = None) -> None:
     """Write one particle snapshot as a VTK XML UnstructuredGrid (.vtu), atomically.
 
-    Parameters
-    ----------
-    path : str or path-like
-        Output file (conventionally ending in ``.vtu``).  Its directory must exist.
-    pos : array (N, 2)
-        Particle positions, m.  Written as 3D points with z = 0 (Float64).
-    vel : array (N, 2)
-        Particle velocities, m/s.  Written as the 3-component ``velocity`` array (z = 0).
-    p : array (N,)
-        Pressure, Pa (``pressure``, Float64).
-    n : array (N,)
-        Particle number density, dimensionless (``number_density``, Float64).
-    kind : array (N,) of int
-        0 fluid, 1 pressure wall, 2 dummy wall (``kind``, Int8).  Values outside
-        the Int8 range raise ``ValueError``.
-    surface : array (N,) of bool
-        Free-surface flag (``surface``, UInt8 0/1).
-    t : float, optional
-        Simulation time, s; stored as FieldData ``TimeValue`` when given.
+    ``path`` is the output file (conventionally ending in ``.vtu``); its
+    directory is created if missing.  pos (N, 2): positions (m), written as 3D
+    Float64 points with z = 0; vel (N, 2): velocities (m/s), written as the
+    3-component ``velocity`` array (z = 0); p (N,): pressure (Pa,
+    ``pressure``, Float64); n (N,): particle number density (dimensionless,
+    ``number_density``, Float64); kind (N,) ints: 0 fluid, 1 pressure wall,
+    2 dummy wall, 3 deactivated (``kind``, Int8; values outside the Int8 range
+    raise ``ValueError``, as do wrong shapes); surface (N,) bools: the
+    free-surface flag (``surface``, UInt8 0/1); t: the simulation time (s),
+    stored as FieldData ``TimeValue`` when given.
 
     Float inputs of lower precision (e.g. float32 from Taichi) are widened to
     Float64 exactly; ``read_vtu`` returns the stored Float64 values.
@@ -204,21 +195,19 @@ def _decode_data_array(el: ET.Element, header_dtype: np.dtype) -> np.ndarray:
     return arr.astype(arr.dtype.newbyteorder("="), copy=False)
 
 
-def read_vtu(path: PathLike) -> Dict[str, np.ndarray]:
-    """Read a .vtu written by :func:`write_vtu` into a dict of numpy arrays.
+def read_vtu(path: PathLike) -> dict[str, np.ndarray]:
+    """Read a .vtu written by ``write_vtu`` into a dict of numpy arrays.
 
     Minimal parser (xml.etree + base64 + numpy) of exactly that layout: one
     Piece, inline ``binary`` (uncompressed, UInt32 or UInt64 header) or
     ``ascii`` DataArrays.  Compressed or appended data raise ``ValueError``.
 
-    Returns
-    -------
-    dict
-        ``"points"``: (N, 3) Float64, m; every PointData array by its name
-        (``"pressure"`` (N,) Pa, ``"velocity"`` (N, 3) m/s, ``"number_density"``
-        (N,), ``"kind"`` (N,) int8, ``"surface"`` (N,) uint8); the cell arrays
-        ``"connectivity"``, ``"offsets"``, ``"types"``; and every FieldData
-        array by name (``"TimeValue"``: shape (1,), s) if present.
+    The dict holds ``"points"`` ((N, 3) Float64, m); every PointData array by
+    its name (``"pressure"`` (N,) Pa, ``"velocity"`` (N, 3) m/s,
+    ``"number_density"`` (N,), ``"kind"`` (N,) int8, ``"surface"`` (N,)
+    uint8); the cell arrays ``"connectivity"``, ``"offsets"``, ``"types"``;
+    and every FieldData array by name (``"TimeValue"``: shape (1,), s) if
+    present.
     """
     root = ET.parse(path).getroot()
     if root.tag != "VTKFile" or root.get("type") != "UnstructuredGrid":
@@ -235,7 +224,7 @@ def read_vtu(path: PathLike) -> Dict[str, np.ndarray]:
     piece = pieces[0]
     npts = int(piece.get("NumberOfPoints"))
 
-    out: Dict[str, np.ndarray] = {}
+    out: dict[str, np.ndarray] = {}
     fd = grid.find("FieldData")
     if fd is not None:
         for el in fd.findall("DataArray"):
@@ -258,12 +247,12 @@ def read_vtu(path: PathLike) -> Dict[str, np.ndarray]:
 # --------------------------------------------------------------------------
 # .pvd
 # --------------------------------------------------------------------------
-def read_pvd(path: PathLike) -> List[Tuple[float, str]]:
+def read_pvd(path: PathLike) -> list[tuple[float, str]]:
     """Read a .pvd collection; return ``[(t, filename), ...]`` in file order.
 
     ``t`` is the ``timestep`` attribute (s, as float); ``filename`` is the
     ``file`` attribute exactly as stored, i.e. relative to the .pvd's directory
-    for files written by :class:`PvdWriter`
+    for files written by ``PvdWriter``
     (use ``os.path.join(os.path.dirname(path), filename)`` to open it).
     """
     root = ET.parse(path).getroot()
@@ -276,22 +265,19 @@ def read_pvd(path: PathLike) -> List[Tuple[float, str]]:
 
 
 class PvdWriter:
-    """Maintain a ParaView .pvd time collection, rewritten atomically after every :meth:`add`.
+    """Maintain a ParaView .pvd time collection, rewritten atomically after every ``add``.
 
     A run killed at any moment therefore leaves a valid .pvd that lists every
     snapshot added so far.
 
-    Parameters
-    ----------
-    path : str or path-like
-        The .pvd file.  Its directory must exist.
-    resume : bool
-        ``False`` (default): start an empty collection and write it immediately
-        (replacing any existing file at ``path``).  ``True``: load the entries
-        of an existing ``path`` (if it does not exist, start empty) and
-        continue appending, for runs resumed from a checkpoint.
+    ``path`` is the .pvd file (its directory is created if missing).  With
+    ``resume`` False (the default) the collection starts empty and is written
+    at once, replacing any existing file at ``path``; with ``resume`` True the
+    entries of an existing ``path`` are loaded and appended to, for runs
+    resumed from a checkpoint (where ``path`` does not exist, it starts empty
+    as with False).
 
-    Time policy: entries are kept sorted by time.  :meth:`add` at time ``t``
+    Time policy: entries are kept sorted by time.  ``add`` at time ``t``
     first drops every existing entry with time ``>= t``: after a restart from
     a checkpoint older than the last snapshot of the killed run, those later
     snapshots are stale and will be rewritten by the resumed run.
@@ -299,14 +285,14 @@ class PvdWriter:
 
     def __init__(self, path: PathLike, resume: bool = False):
         self.path = Path(path)
-        self._entries: List[Tuple[float, str]] = []
+        self._entries: list[tuple[float, str]] = []
         if resume and self.path.exists():
             self._entries = sorted(read_pvd(self.path), key=lambda e: e[0])
         else:
             self._write()
 
     @property
-    def entries(self) -> List[Tuple[float, str]]:
+    def entries(self) -> list[tuple[float, str]]:
         """Copy of the current ``[(t [s], filename relative to the .pvd directory), ...]``."""
         return list(self._entries)
 

@@ -11,7 +11,7 @@ import sys
 import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Dict, Iterable, List, Sequence
+from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -35,7 +35,7 @@ class RenderError(Exception):
 
 # ----------------------------------------------------------------------------- argument parsing
 
-def _float_list(text: str) -> List[float]:
+def _float_list(text: str) -> list[float]:
     """Parse ``T1,T2,...`` into floats (argparse type)."""
     try:
         return [float(x) for x in text.split(",") if x.strip()]
@@ -134,13 +134,13 @@ class Plan:
     frames_dir: Path
     plots_dir: Path
     video_dir: Path
-    whats: List[str]
-    frame_indices: List[int] = field(default_factory=list)
-    videos: Dict[str, List[Path]] = field(default_factory=dict)
-    sheet_times: List[float] = field(default_factory=list)
+    whats: list[str]
+    frame_indices: list[int] = field(default_factory=list)
+    videos: dict[str, list[Path]] = field(default_factory=dict)
+    sheet_times: list[float] = field(default_factory=list)
     plot: bool = False
 
-    def frame_files(self, what: str) -> List[Path]:
+    def frame_files(self, what: str) -> list[Path]:
         """Return the frame PNG paths for ``what``, numbered from 0 in time order."""
         return [frame_path(self.frames_dir, k, prefix=what) for k in range(len(self.frame_indices))]
 
@@ -148,7 +148,7 @@ class Plan:
         """Return the csv that maps frame numbers to snapshots and times."""
         return self.frames_dir / "index.csv"
 
-    def piv_files(self, fmt: str) -> List[Path]:
+    def piv_files(self, fmt: str) -> list[Path]:
         """Return the gridded-velocity file paths (``piv_NNNNNN.csv|npz``), one per velocity frame."""
         return [self.frames_dir / f"piv_{k:06d}.{fmt}" for k in range(len(self.frame_indices))]
 
@@ -172,7 +172,7 @@ def check_overwrites(paths: Iterable[Path], run_dir: Path, overwrite: bool) -> N
                           f"e.g. {clash[0]}; choose another --out or pass --overwrite")
 
 
-def _select_frames(args: argparse.Namespace, times: np.ndarray) -> List[int]:
+def _select_frames(args: argparse.Namespace, times: np.ndarray) -> list[int]:
     """Return the snapshot indices to draw frames of, in time order without repeats."""
     if args.every is not None:
         return every_indices(times, args.every)
@@ -181,7 +181,7 @@ def _select_frames(args: argparse.Namespace, times: np.ndarray) -> List[int]:
     return list(range(len(times)))
 
 
-def _video_paths(args: argparse.Namespace, video_dir: Path, whats: Sequence[str]) -> Dict[str, List[Path]]:
+def _video_paths(args: argparse.Namespace, video_dir: Path, whats: Sequence[str]) -> dict[str, list[Path]]:
     """Return the animation paths per kind: ``anim.EXT`` for one kind, ``anim_KIND.EXT`` for both."""
     if args.video is None:
         return {}
@@ -213,9 +213,9 @@ def make_plan(args: argparse.Namespace, times: np.ndarray) -> Plan:
     return plan
 
 
-def planned_files(plan: Plan, args: argparse.Namespace) -> List[Path]:
+def planned_files(plan: Plan, args: argparse.Namespace) -> list[Path]:
     """Return every file the plan may write (for the overwrite check)."""
-    files: List[Path] = []
+    files: list[Path] = []
     for w in plan.whats:
         if plan.frame_indices:
             files += plan.frame_files(w) + [plan.index_file()]
@@ -283,7 +283,7 @@ def write_frame_index(path: Path, rows: Sequence[tuple]) -> Path:
     return path
 
 
-def render_frames(plan: Plan, args: argparse.Namespace, snaps: List[Path], l0: float, domain) -> None:
+def render_frames(plan: Plan, args: argparse.Namespace, snaps: list[Path], l0: float, domain) -> None:
     """Render the planned frames (and gridded velocity files) for each kind in ``plan.whats``."""
     options = frame_options(args)
     chosen = [snaps[i] for i in plan.frame_indices]
@@ -338,7 +338,7 @@ def write_videos(plan: Plan, args: argparse.Namespace) -> None:
             _say(f"wrote {written} ({len(frames)} frames at {args.fps:g} fps)")
 
 
-def write_sheets(plan: Plan, args: argparse.Namespace, snaps: List[Path], times: np.ndarray, l0: float,
+def write_sheets(plan: Plan, args: argparse.Namespace, snaps: list[Path], times: np.ndarray, l0: float,
                  domain) -> None:
     """Write one contact sheet per kind, using the snapshot nearest each requested time, and say which."""
     if len(times) == 0:

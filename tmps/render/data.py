@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import re
 from pathlib import Path
-from typing import Dict, List, Mapping, Optional, Sequence, Tuple
+from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -19,7 +19,7 @@ from ..outputs.snapshots import load_snapshot as _load_snapshot
 
 from ..kinds import DEACTIVATED, DUMMY, FLUID, WALL  # noqa: F401  (re-exported for the render modules)
 
-Domain = Tuple[Tuple[float, float], Tuple[float, float]]
+Domain = tuple[tuple[float, float], tuple[float, float]]
 
 
 def load_manifest(run_dir: Path) -> dict:
@@ -42,7 +42,7 @@ def snapshot_times(paths: Sequence[Path]) -> np.ndarray:
     return np.array([snapshot_time(p) for p in paths], dtype=float)
 
 
-def load_snapshot(path: Path) -> Dict[str, np.ndarray]:
+def load_snapshot(path: Path) -> dict[str, np.ndarray]:
     """One snapshot as a dict of arrays (``outputs.snapshots.load_snapshot``) with
     ``t`` and ``l0`` as Python floats."""
     snap = _load_snapshot(path)
@@ -52,7 +52,7 @@ def load_snapshot(path: Path) -> Dict[str, np.ndarray]:
     return snap
 
 
-def run_l0(manifest: Mapping, snapshot: Optional[Mapping] = None) -> float:
+def run_l0(manifest: Mapping, snapshot: Mapping | None = None) -> float:
     """Return the particle spacing l0 (m): from the snapshot's ``l0`` if present, else ``manifest["params"]["l0"]``.
 
     Raises ``ValueError`` when neither holds it.
@@ -65,7 +65,7 @@ def run_l0(manifest: Mapping, snapshot: Optional[Mapping] = None) -> float:
         raise ValueError("particle spacing l0 not found in the snapshot nor in manifest params") from exc
 
 
-def domain_from_manifest(manifest: Mapping) -> Optional[Domain]:
+def domain_from_manifest(manifest: Mapping) -> Domain | None:
     """Return the manifest's ``domain`` ``((xmin, ymin), (xmax, ymax))`` in m, or ``None`` when absent."""
     dom = manifest.get("domain") if manifest else None
     if dom is None:
@@ -74,7 +74,7 @@ def domain_from_manifest(manifest: Mapping) -> Optional[Domain]:
     return (float(x0), float(y0)), (float(x1), float(y1))
 
 
-def domain_from_particles(pos: np.ndarray, kind: Optional[np.ndarray], l0: float) -> Domain:
+def domain_from_particles(pos: np.ndarray, kind: np.ndarray | None, l0: float) -> Domain:
     """Return the bounding box (m) of the fluid, wall and dummy particles, padded by one l0 on every side.
 
     Deactivated particles and non-finite positions are ignored. In a closed
@@ -93,7 +93,7 @@ def domain_from_particles(pos: np.ndarray, kind: Optional[np.ndarray], l0: float
     return (float(lo[0]), float(lo[1])), (float(hi[0]), float(hi[1]))
 
 
-def union_domain(a: Optional[Domain], b: Optional[Domain]) -> Optional[Domain]:
+def union_domain(a: Domain | None, b: Domain | None) -> Domain | None:
     """Return the smallest box (m) holding both boxes ``a`` and ``b`` (either may be None)."""
     if a is None or b is None:
         return a or b
@@ -110,7 +110,7 @@ def view_domain(manifest: Mapping, snapshot: Mapping, l0: float) -> Domain:
                         domain_from_particles(snapshot["pos"], snapshot.get("kind"), l0))
 
 
-def nearest_indices(times: np.ndarray, targets: Sequence[float]) -> List[int]:
+def nearest_indices(times: np.ndarray, targets: Sequence[float]) -> list[int]:
     """Return, for each target time (s), the index of the nearest entry of ``times`` (s)."""
     times = np.asarray(times, dtype=float)
     if len(times) == 0:
@@ -118,7 +118,7 @@ def nearest_indices(times: np.ndarray, targets: Sequence[float]) -> List[int]:
     return [int(np.argmin(np.abs(times - float(t)))) for t in targets]
 
 
-def every_indices(times: np.ndarray, every: float) -> List[int]:
+def every_indices(times: np.ndarray, every: float) -> list[int]:
     """Return indices of snapshots spaced about ``every`` seconds apart (nearest to t0 + k*every), without repeats."""
     times = np.asarray(times, dtype=float)
     if len(times) == 0:
@@ -127,7 +127,7 @@ def every_indices(times: np.ndarray, every: float) -> List[int]:
         raise ValueError("--every must be positive")
     t0, t1 = times.min(), times.max()
     targets = t0 + every * np.arange(int(np.floor((t1 - t0) / every + 1e-9)) + 1)
-    out: List[int] = []
+    out: list[int] = []
     for i in nearest_indices(times, targets):
         if not out or out[-1] != i:
             out.append(i)
@@ -135,7 +135,8 @@ def every_indices(times: np.ndarray, every: float) -> List[int]:
 
 
 def is_series_csv(path: Path) -> bool:
-    """Tell whether ``path`` looks like a solver ``series.csv`` (first non-comment line is a header with a ``t`` column)."""
+    """Tell whether ``path`` looks like a solver ``series.csv``: its first non-comment line is a header of
+    three or more columns, one of them ``t``."""
     with open(path, encoding="utf-8") as fh:
         for ln in fh:
             if ln.strip() and not ln.lstrip().startswith("#"):
@@ -144,7 +145,7 @@ def is_series_csv(path: Path) -> bool:
     return False
 
 
-def read_xy_csv(path: Path) -> Tuple[np.ndarray, np.ndarray]:
+def read_xy_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """Read a two-column csv (t in s, value in SI units) as ``(t, value)`` arrays.
 
     ``#`` comment lines and blank lines are skipped, as is a non-numeric header

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import os
 from functools import lru_cache
-from typing import Sequence, Tuple
+from typing import Sequence
 
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
@@ -30,7 +30,7 @@ def get_font(size_px: int) -> ImageFont.ImageFont:
 
 
 def format_tick(value: float) -> str:
-    """Format a colour-bar tick value compactly (``0``, ``25``, ``0.05``, ``1.2e+03``)."""
+    """Format a colour-bar tick value compactly, 4 significant digits (``0``, ``25``, ``0.05``, ``1200``, ``1.2e+04``)."""
     if value == 0:
         return "0"
     return f"{value:.4g}"
@@ -79,7 +79,7 @@ def draw_scalebar(draw: ImageDraw.ImageDraw, x: int, y: int, length_px: int, lab
 
 
 def arrow_segments(x0: np.ndarray, y0: np.ndarray, x1: np.ndarray, y1: np.ndarray,
-                   head_max: float) -> Tuple[np.ndarray, np.ndarray]:
+                   head_max: float) -> tuple[np.ndarray, np.ndarray]:
     """Return the two arrow-head barb end points, each (N, 2), for arrows from (x0, y0) to (x1, y1) in pixels.
 
     Barbs are 35 % of the arrow's length (at most ``head_max`` px, at least 2 px) at +-25 degrees.

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Dict, Mapping, Optional, Tuple
+from typing import Mapping
 
 import numpy as np
 from PIL import Image, ImageDraw
@@ -40,26 +40,26 @@ class FrameOptions:
     arrows: 'piv' (one mean vector per window) or 'particles' (one particle per window).
     window: PIV window side (m); None: 15/512 of the domain's longer side, as in the paper's PIV.
     ref_speed: speed (m/s) whose arrow is one window long (the reference arrow); None: the top of the speed range.
-    font_px: text size (px); None: height/40.
+    font_px: text size (px); None: height/40, at least 9 px.
     disc_scale: drawn disc diameter in units of l0 (1 = true size; a little more closes sampling gaps
         when discs are only 1-2 px across).
     """
 
-    size: Optional[Tuple[int, int]] = None
-    p_range: Tuple[float, float] = (0.0, 100.0)
+    size: tuple[int, int] | None = None
+    p_range: tuple[float, float] = (0.0, 100.0)
     pressure_cmap: str = "jet"
-    speed_range: Optional[Tuple[float, float]] = None
+    speed_range: tuple[float, float] | None = None
     speed_cmap: str = "YlOrRd"
     layers: frozenset = field(default_factory=lambda: frozenset(LAYERS))
     arrows: str = "piv"
-    window: Optional[float] = None
-    ref_speed: Optional[float] = None
+    window: float | None = None
+    ref_speed: float | None = None
     background: RGB = (255, 255, 255)
     foreground: RGB = (0, 0, 0)
     wall_color: RGB = (128, 128, 128)
     dummy_color: RGB = (205, 205, 205)
     arrow_color: RGB = (0, 0, 0)
-    font_px: Optional[int] = None
+    font_px: int | None = None
     time_format: str = "t = {t:.3f} s"
     disc_scale: float = 1.0
 
@@ -81,12 +81,12 @@ class FrameOptions:
 class FrameLayout:
     """Where things go in a frame (pixel coordinates; rectangles (c0, r0, c1, r1) half-open)."""
 
-    size: Tuple[int, int]
+    size: tuple[int, int]
     view: View
     font_px: int
-    colorbar: Optional[Rect]
-    label_xy: Optional[Tuple[int, int]]
-    bottom_y: Optional[int]
+    colorbar: Rect | None
+    label_xy: tuple[int, int] | None
+    bottom_y: int | None
 
 
 def default_font_px(height: int) -> int:
@@ -94,7 +94,7 @@ def default_font_px(height: int) -> int:
     return max(9, round(height / 40))
 
 
-def _margins(layers: frozenset, font_px: int, bottom_row: bool) -> Tuple[int, int, int, int]:
+def _margins(layers: frozenset, font_px: int, bottom_row: bool) -> tuple[int, int, int, int]:
     """Return (left, top, right, bottom) margins (px) around the particle area for the layers drawn."""
     pad = max(4, font_px // 2)
     top = round(2.0 * font_px) if "labels" in layers else pad
@@ -108,7 +108,7 @@ def _has_bottom_row(what: str, options: FrameOptions) -> bool:
     return "scalebar" in options.layers or (what == "velocity" and "arrows" in options.layers)
 
 
-def auto_size(domain: Domain, height: int, what: str, options: FrameOptions) -> Tuple[int, int]:
+def auto_size(domain: Domain, height: int, what: str, options: FrameOptions) -> tuple[int, int]:
     """Return (width, height) px for an image ``height`` px tall whose particle area fits the domain's aspect.
 
     The width is even (video encoders need that) and between 240 and 2400 px.
@@ -122,7 +122,7 @@ def auto_size(domain: Domain, height: int, what: str, options: FrameOptions) -> 
     return width + (width % 2), int(height)
 
 
-def compute_layout(size: Tuple[int, int], domain: Domain, what: str, options: FrameOptions) -> FrameLayout:
+def compute_layout(size: tuple[int, int], domain: Domain, what: str, options: FrameOptions) -> FrameLayout:
     """Place the particle area, colour bar, time label and bottom row in an image of ``size`` (width, height) px.
 
     The domain is scaled to fit (equal aspect); the domain and its colour bar
@@ -175,7 +175,7 @@ class FrameRenderer:
     """Renders frames of one kind ('pressure' or 'velocity') for one domain (m) and particle spacing l0 (m)."""
 
     def __init__(self, domain: Domain, l0: float, what: str = "pressure",
-                 options: Optional[FrameOptions] = None):
+                 options: FrameOptions | None = None):
         """Fix the layout and colour map; ``domain`` = ((xmin, ymin), (xmax, ymax)) m is the field of view."""
         if what not in KINDS:
             raise ValueError(f"what must be one of {KINDS}, got {what!r}")
@@ -193,14 +193,14 @@ class FrameRenderer:
         cmap = self.options.pressure_cmap if what == "pressure" else self.options.speed_cmap
         self.lut = colormap_lut(cmap)
         self.window = float(self.options.window or default_window(self.domain))
-        self._static: Dict[Tuple[float, float, float], np.ndarray] = {}
+        self._static: dict[tuple[float, float, float], np.ndarray] = {}
 
     @property
     def view(self) -> View:
         """The data-to-pixel map of this renderer's frames."""
         return self.layout.view
 
-    def value_range(self, snapshot: Mapping[str, np.ndarray]) -> Tuple[float, float]:
+    def value_range(self, snapshot: Mapping[str, np.ndarray]) -> tuple[float, float]:
         """Return the (vmin, vmax) mapped to the colour map's ends for ``snapshot`` (Pa or m/s)."""
         if self.what == "pressure":
             return tuple(map(float, self.options.p_range))
@@ -209,13 +209,13 @@ class FrameRenderer:
         fluid = np.asarray(snapshot["kind"]) == FLUID
         return 0.0, auto_speed_max(speed_of(snapshot)[fluid])
 
-    def ref_speed(self, vrange: Tuple[float, float]) -> float:
+    def ref_speed(self, vrange: tuple[float, float]) -> float:
         """Return the speed (m/s) drawn as an arrow one window long."""
         if self.options.ref_speed:
             return float(self.options.ref_speed)
         return nice_number(max(abs(vrange[1]), 1e-9), up=True)
 
-    def static_layer(self, vrange: Tuple[float, float], ref_speed: float) -> np.ndarray:
+    def static_layer(self, vrange: tuple[float, float], ref_speed: float) -> np.ndarray:
         """Return the cached (H, W, 3) uint8 image of the decorations that do not change between frames."""
         key = (vrange[0], vrange[1], ref_speed)
         if key not in self._static:
@@ -224,7 +224,7 @@ class FrameRenderer:
             self._static[key] = self._draw_static(vrange, ref_speed)
         return self._static[key]
 
-    def _draw_static(self, vrange: Tuple[float, float], ref_speed: float) -> np.ndarray:
+    def _draw_static(self, vrange: tuple[float, float], ref_speed: float) -> np.ndarray:
         """Draw background, colour bar, scale bar and reference arrow into a new image."""
         opt, lay = self.options, self.layout
         im = Image.new("RGB", lay.size, opt.background)
@@ -258,7 +258,7 @@ class FrameRenderer:
                              self.options.foreground, thickness=thick)
 
     def _splat_particles(self, canvas: np.ndarray, snapshot: Mapping[str, np.ndarray],
-                         vrange: Tuple[float, float]) -> None:
+                         vrange: tuple[float, float]) -> None:
         """Draw dummies, walls, then fluid (coloured by pressure or speed) as discs of diameter l0 (times disc_scale)."""
         opt, view = self.options, self.layout.view
         kind = np.asarray(snapshot["kind"])
@@ -277,7 +277,7 @@ class FrameRenderer:
             colors = map_colors(values, vrange[0], vrange[1], self.lut)
             splat_discs(canvas, cols[sel], rows[sel], radius, colors, view.clip)
 
-    def arrow_vectors(self, snapshot: Mapping[str, np.ndarray]) -> Tuple[np.ndarray, np.ndarray]:
+    def arrow_vectors(self, snapshot: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         """Return arrow anchor points (M,2) m and velocities (M,2) m/s: window means ('piv') or one particle per window."""
         if self.options.arrows == "piv":
             f = piv_from_snapshot(snapshot, self.domain, self.window)
@@ -336,11 +336,11 @@ class FrameRenderer:
         return path
 
 
-_RENDERERS: Dict[tuple, FrameRenderer] = {}
+_RENDERERS: dict[tuple, FrameRenderer] = {}
 
 
 def get_renderer(domain: Domain, l0: float, what: str = "pressure",
-                 options: Optional[FrameOptions] = None) -> FrameRenderer:
+                 options: FrameOptions | None = None) -> FrameRenderer:
     """Return a cached FrameRenderer for these arguments (at most 8 are kept)."""
     options = options or FrameOptions()
     key = (tuple(map(tuple, domain)), float(l0), what, options)
@@ -357,8 +357,8 @@ def frame_path(directory: Path, index: int, prefix: str = "frame") -> Path:
 
 
 def render_frame(snapshot: Mapping[str, np.ndarray], path: Path, *, what: str = "pressure",
-                 l0: Optional[float] = None, domain: Optional[Domain] = None,
-                 options: Optional[FrameOptions] = None) -> Path:
+                 l0: float | None = None, domain: Domain | None = None,
+                 options: FrameOptions | None = None) -> Path:
     """Render one frame from in-memory arrays (names as in snap_*.npz) to a PNG at ``path``; meant for calls during a run.
 
     ``l0`` (m) defaults to ``snapshot["l0"]``. ``domain`` ((xmin, ymin), (xmax,

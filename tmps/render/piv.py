@@ -9,7 +9,7 @@ from __future__ import annotations
 import csv
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping, Tuple
+from typing import Mapping
 
 import numpy as np
 
@@ -42,8 +42,8 @@ class PivField:
         return self.count > 0
 
 
-def piv_grid(pos: np.ndarray, vel: np.ndarray, window: float, origin: Tuple[float, float],
-             shape: Tuple[int, int]) -> PivField:
+def piv_grid(pos: np.ndarray, vel: np.ndarray, window: float, origin: tuple[float, float],
+             shape: tuple[int, int]) -> PivField:
     """Average velocities over square windows; a pure function of its arguments.
 
     ``pos`` (N,2) m and ``vel`` (N,2) m/s are the particles to average (pass
@@ -82,7 +82,7 @@ def default_window(domain) -> float:
     return PIV_WINDOW_PX / PIV_IMAGE_PX * max(x1 - x0, y1 - y0)
 
 
-def grid_for_domain(domain, window: float) -> Tuple[Tuple[float, float], Tuple[int, int]]:
+def grid_for_domain(domain, window: float) -> tuple[tuple[float, float], tuple[int, int]]:
     """Return ``(origin, shape)`` of a window grid starting at the domain's lower-left corner and covering it."""
     (x0, y0), (x1, y1) = domain
     nx = max(1, int(np.ceil((x1 - x0) / window - 1e-9)))

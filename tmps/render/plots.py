@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, Mapping, Optional, Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -34,16 +34,16 @@ class Overlay:
     """Data drawn over a run's plot: another run's series (``series``) or experimental points (``t``, ``value``)."""
 
     label: str
-    series: Optional[Dict[str, np.ndarray]] = None
-    t: Optional[np.ndarray] = None
-    value: Optional[np.ndarray] = None
+    series: dict[str, np.ndarray] | None = None
+    t: np.ndarray | None = None
+    value: np.ndarray | None = None
 
 
 def load_overlay(spec: str) -> Overlay:
     """Load an overlay from ``PATH`` or ``LABEL=PATH``.
 
-    A file whose first non-comment line is a header with a ``t`` column and
-    more is read as a series.csv (default label: its run folder's name);
+    A file whose first non-comment line is a header of three or more columns,
+    one of them ``t``, is read as a series.csv (default label: its run folder's name);
     anything else as two columns t (s), value (m) (default label: the file name
     without suffix).
     """
@@ -79,7 +79,7 @@ def _save_figure(fig, path: Path) -> Path:
 
 def plot_levels(series: Mapping[str, np.ndarray], out_path: Path, *, label: str = "simulation",
                 overlays: Sequence[Overlay] = (), columns: Mapping[str, str] = LEVEL_COLUMNS,
-                title: Optional[str] = None) -> Path:
+                title: str | None = None) -> Path:
     """Plot column length and tank level (m, shown in mm) against t (s), like the paper's Fig. 11.
 
     ``series`` holds this run's columns (``t`` and the keys of ``columns``);
@@ -122,7 +122,7 @@ def plot_levels(series: Mapping[str, np.ndarray], out_path: Path, *, label: str 
 
 
 def plot_series_overview(series: Mapping[str, np.ndarray], out_path: Path, *,
-                         title: Optional[str] = None) -> Path:
+                         title: str | None = None) -> Path:
     """Plot every column of a series (except ``t``) against t (s) in a grid of small panels; return the path."""
     cols = [c for c in series if c != "t" and np.any(np.isfinite(series[c]))]
     if not cols:

@@ -10,13 +10,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Tuple
 
 import numpy as np
 
-RGB = Tuple[int, int, int]
+RGB = tuple[int, int, int]
 #: A pixel rectangle (c0, r0, c1, r1), half-open: columns c0..c1-1, rows r0..r1-1.
-Rect = Tuple[int, int, int, int]
+Rect = tuple[int, int, int, int]
 
 
 @lru_cache(maxsize=16)
@@ -78,14 +77,14 @@ class View:
     oy: float
     clip: Rect
 
-    def to_pixel(self, pos: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    def to_pixel(self, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Return (columns, rows) as float pixel coordinates of data points ``pos`` (N,2) m."""
         pos = np.asarray(pos, dtype=np.float64)
         cols = self.ox + (pos[..., 0] - self.xmin) * self.scale
         rows = self.oy + (self.ymax - pos[..., 1]) * self.scale
         return cols, rows
 
-    def pixel_index(self, pos: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    def pixel_index(self, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Return integer (row, column) indices of the pixels containing data points ``pos`` (N,2) m."""
         cols, rows = self.to_pixel(pos)
         return np.floor(rows).astype(int), np.floor(cols).astype(int)

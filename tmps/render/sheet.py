@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import List, Mapping, Optional, Sequence, Tuple
+from typing import Mapping, Sequence
 
 import numpy as np
 from PIL import Image
@@ -25,20 +25,20 @@ DEFAULT_PANEL_HEIGHT = 400
 class SheetLayout:
     """Geometry of a written contact sheet: image ``size`` (width, height) px, one rectangle per panel, the colour bar's."""
 
-    size: Tuple[int, int]
-    panels: List[Rect]
-    colorbar: Optional[Rect]
+    size: tuple[int, int]
+    panels: list[Rect]
+    colorbar: Rect | None
 
 
-def common_speed_range(snapshots: Sequence[Mapping[str, np.ndarray]]) -> Tuple[float, float]:
+def common_speed_range(snapshots: Sequence[Mapping[str, np.ndarray]]) -> tuple[float, float]:
     """Return (0, round top speed in m/s) over the fluid particles of all ``snapshots``, so panels share one scale."""
     tops = [speed_of(s)[np.asarray(s["kind"]) == FLUID] for s in snapshots]
     return 0.0, auto_speed_max(np.concatenate(tops) if tops else np.zeros(0))
 
 
 def render_contact_sheet(snapshots: Sequence[Mapping[str, np.ndarray]], out_path: Path, *, l0: float,
-                         domain: Domain, what: str = "pressure", options: Optional[FrameOptions] = None,
-                         panel_height: int = DEFAULT_PANEL_HEIGHT, ncols: Optional[int] = None) -> SheetLayout:
+                         domain: Domain, what: str = "pressure", options: FrameOptions | None = None,
+                         panel_height: int = DEFAULT_PANEL_HEIGHT, ncols: int | None = None) -> SheetLayout:
     """Write a PNG of ``snapshots`` as panels in a grid (row by row), each labelled with its own time, and one colour bar.
 
     ``options.size``, when given, is the size of one panel; otherwise panels are
@@ -61,7 +61,7 @@ def render_contact_sheet(snapshots: Sequence[Mapping[str, np.ndarray]], out_path
     font_px = options.font_px or default_font_px(ph)
     bar_w = round(6.0 * font_px) if show_bar else 0
     sheet = Image.new("RGB", (ncols * pw + bar_w, nrows * ph), options.background)
-    panels: List[Rect] = []
+    panels: list[Rect] = []
     for k, snap in enumerate(snapshots):
         c0, r0 = (k % ncols) * pw, (k // ncols) * ph
         sheet.paste(renderer.render_image(snap), (c0, r0))

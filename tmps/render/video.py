@@ -8,21 +8,21 @@ from __future__ import annotations
 
 import warnings
 from pathlib import Path
-from typing import Iterable, List, Optional, Sequence, Union
+from typing import Iterable, Sequence
 
 import numpy as np
 from PIL import Image
 
 from ..outputs.files import atomic_path
 
-FrameSource = Union[str, Path, np.ndarray, Image.Image]
+FrameSource = str | Path | np.ndarray | Image.Image
 
 
 class VideoFallbackWarning(UserWarning):
     """Raised (as a warning) when an MP4 was asked for but only a GIF could be written."""
 
 
-def mp4_unavailable_reason() -> Optional[str]:
+def mp4_unavailable_reason() -> str | None:
     """Return why MP4 cannot be written here (a sentence), or None when imageio-ffmpeg and its ffmpeg work."""
     try:
         import imageio_ffmpeg
@@ -84,7 +84,7 @@ def write_gif(frames: Iterable[FrameSource], path: Path, fps: float = 20.0) -> P
     Note: Pillow merges consecutive identical frames into one longer frame.
     """
     path = Path(path)
-    images: List[Image.Image] = [Image.fromarray(_as_rgb(f)).quantize(colors=255, method=Image.Quantize.MEDIANCUT)
+    images: list[Image.Image] = [Image.fromarray(_as_rgb(f)).quantize(colors=255, method=Image.Quantize.MEDIANCUT)
                                  for f in frames]
     if not images:
         raise ValueError("no frames to write")
