@@ -58,6 +58,7 @@ def test_zero_viscosity_still_tank_is_stable(scenes_dir, tmp_path):
     res = run(scene, tmp_path, progress=False)
     assert res.status == "finished", res.reason
     s = read_series(tmp_path / "series.csv")
+    # measured 0.0063 sqrt(g H); the limit 0.01 (the hydrostatic scene's figure) is 1.6x
     assert s["max_speed"][s["t"] > 0.2].max() < 0.01 * math.sqrt(9.81 * 0.07)
 
 

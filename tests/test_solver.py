@@ -7,7 +7,6 @@ import scipy.sparse.linalg as spla
 from tmps import geometry as geo
 from tmps.scene import layout_for, make_scene
 from tmps.params import COMMON, resolve
-from tmps.pressure_system import PressureSystem
 from tmps.stepper import Solver
 from types import SimpleNamespace
 
@@ -35,7 +34,7 @@ def stepped_solver(scene, steps=2, dt=2e-4):
 
 def unknown_system(solver):
     A, b = solver.pressure.scipy()
-    unk = PressureSystem.unknowns(solver.state)
+    unk = solver.pressure.unknowns(solver.state)
     return A[unk][:, unk].tocsc(), b[unk], unk
 
 

@@ -7,14 +7,16 @@ filter, the spreading, determinism).
 Physics, through ``tmps.runner.run`` on scenes/droplet.py (R = 5 mm water
 drop, zero gravity).  Resolutions and tolerances come from the measured
 convergence (NOTES in scenes/droplet.py):
-    Laplace pressure   mean interior pressure / (sigma/R) = 1.25, 1.14, 1.09 at
+    Laplace pressure   mean interior pressure / (sigma/R) = 1.27, 1.14, 1.09 at
                        R/l0 = 10, 20, 30 (first order, about 1 + 2.7 l0/R):
-                       the issue's 10 % holds at R/l0 = 30, and the two coarse
-                       runs extrapolate (Richardson, first order) to within 5 %;
+                       the issue's 10 % holds at R/l0 = 30 (measured 8.96 %),
+                       and the two coarse runs extrapolate (Richardson, first
+                       order) to 0.59 % (limit 1.5 %);
     square             relaxes: the boundary perimeter falls toward 2 pi R;
     ellipse            n = 2 oscillation, omega_0^2 = omega_d^2 + gamma^2 from a
-                       damped-cosine fit, 4.5 % above 6 sigma / (rho R^3) at
-                       R/l0 = 30 (nu = 5e-5): the issue's 15 % holds there.
+                       damped-cosine fit, 4.0 % above 6 sigma / (rho R^3) at
+                       R/l0 = 30 (nu = 5e-5; limit 8 %, the issue's 15 % holds).
+Measured values: 2-core x86-64 CI machine, Taichi 1.7.4.
 The viscosity is the scene's 1e-4 m^2/s (5e-5 for the oscillation): the
 model is unstable at water's 1e-6 (tmps/surface_tension.py).
 """
@@ -213,7 +215,9 @@ def laplace_ratio(scene, s, t_from):
 def test_circular_drop_interior_pressure_matches_laplace_within_10_percent_at_30_particles_per_radius(
         tmp_path_factory):
     """Mean interior pressure (fluid deeper than 3 l0), averaged over 0.018 to 0.025 s
-    (settled), within 10 % of sigma / R at R = 30 l0 (measured +9.4 %)."""
+    (settled), within 10 % of sigma / R at R = 30 l0.  Measured +8.96 %: the limit
+    is the issue's acceptance figure and leaves only 1.1x; the error is the
+    first-order discretisation error (about 2.7 l0 / R), not noise."""
     scene, s = run_droplet(tmp_path_factory, "laplace30", shape="circle", l0=5e-3 / 30, t_end=0.025)
     ratio = laplace_ratio(scene, s, 0.018)
     print(f"\nLaplace R/l0 = 30: p_int / (sigma/R) = {ratio:.4f}")
@@ -221,28 +225,32 @@ def test_circular_drop_interior_pressure_matches_laplace_within_10_percent_at_30
 
 
 def test_laplace_pressure_error_falls_at_first_order_and_extrapolates_to_sigma_over_r(tmp_path_factory):
-    """R = 10 l0 and 20 l0: the error halves (first order, measured +25 % and +14 %)
-    and the Richardson extrapolation 2 p(20) - p(10) is within 5 % of sigma / R."""
+    """R = 10 l0 and 20 l0: the error halves (first order, measured +26.9 % and +13.8 %,
+    a ratio of 0.51 against the limit 0.7) and the Richardson extrapolation
+    2 p(20) - p(10) is within 1.5 % of sigma / R (measured +0.59 %; 2.5x, since it is
+    the difference of two errors 45x and 23x larger, each moving with the platform)."""
     sc10, s10 = run_droplet(tmp_path_factory, "laplace10", shape="circle", l0=5e-3 / 10, t_end=0.045)
     sc20, s20 = run_droplet(tmp_path_factory, "laplace20", shape="circle", l0=5e-3 / 20, t_end=0.045)
     p10, p20 = laplace_ratio(sc10, s10, 0.03), laplace_ratio(sc20, s20, 0.03)
     print(f"\nLaplace R/l0 = 10: {p10:.4f}, 20: {p20:.4f}, Richardson: {2 * p20 - p10:.4f}")
     assert p10 > p20 > 1.0, (p10, p20)
     assert (p20 - 1.0) < 0.7 * (p10 - 1.0), (p10, p20)
-    assert abs(2 * p20 - p10 - 1.0) < 0.05, (p10, p20)
+    assert abs(2 * p20 - p10 - 1.0) < 0.015, (p10, p20)
 
 
 def test_square_drop_relaxes_toward_a_circle(tmp_path_factory):
     """The square (side sqrt(pi) R) rounds off: the boundary perimeter falls by at
-    least half of the ideal 11.4 % (4 sqrt(pi) R -> 2 pi R) and never rises above
-    its start; the drop does not break up (perimeter stays above 90 % of 2 pi R's share)."""
+    least 75 % of the ideal 11.4 % (4 sqrt(pi) R -> 2 pi R; measured 153 %: the
+    polygon measure of the settled drop ends below the ideal circle's, so 2x
+    margin) and never rises above its start; the drop does not break up
+    (perimeter stays above 90 % of 2 pi R's share; measured 93.2 %)."""
     scene, s = run_droplet(tmp_path_factory, "square", shape="square", l0=5e-3 / 10, t_end=0.15)
     P = s["perimeter"]
     P0 = P[0]
     ideal = P0 * 2 * np.pi / (4 * np.sqrt(np.pi))  # the same polygon measure on a circle
     late = np.mean(P[s["t"] >= 0.12])
     print(f"\nsquare perimeter: start {P0 * 1e3:.2f} mm, late {late * 1e3:.2f} mm, ideal {ideal * 1e3:.2f} mm")
-    assert late < P0 - 0.5 * (P0 - ideal), (P0, late, ideal)
+    assert late < P0 - 0.75 * (P0 - ideal), (P0, late, ideal)
     assert late > 0.9 * ideal
     assert P[1:].max() <= P0 * 1.005
 
@@ -250,11 +258,12 @@ def test_square_drop_relaxes_toward_a_circle(tmp_path_factory):
 def test_elliptic_drop_oscillates_in_the_n2_mode_at_the_capillary_frequency(tmp_path_factory):
     """Aspect b/a = 1.15 (deformation 0.14), R = 30 l0, nu = 5e-5: a damped cosine
     fitted to (<x^2> - <y^2>) / (<x^2> + <y^2>) over 0.16 s (1.5 periods) gives
-    omega_0^2 = omega_d^2 + gamma^2 within 15 % of 6 sigma / (rho R^3) (measured +4.5 %)."""
+    omega_0^2 = omega_d^2 + gamma^2 within 8 % of 6 sigma / (rho R^3) (measured +3.95 %;
+    2x for platform spread and the fit; the issue asked for 15 %)."""
     scene, s = run_droplet(tmp_path_factory, "ellipse30", shape="ellipse", aspect=1.15, l0=5e-3 / 30,
                            nu=5e-5, t_end=0.16, series_every=2.0e-3)
     t, D = s["t"], s["deformation"]
-    w_th = np.sqrt(scene.info["omega2_theory"])
+    w_th = np.sqrt(scene.predictions["mode2_omega2_1_s2"])
 
     def f(t, A, g, w, ph, C):
         return A * np.exp(-g * t) * np.cos(w * t + ph) + C
@@ -265,4 +274,4 @@ def test_elliptic_drop_oscillates_in_the_n2_mode_at_the_capillary_frequency(tmp_
     ratio = (w * w + g * g) / w_th**2
     print(f"\nellipse: omega_d = {w:.2f}, gamma = {g:.2f} 1/s, omega_0^2 / theory = {ratio:.4f}, "
           f"omega_d^2 / theory = {w * w / w_th**2:.4f}")
-    assert abs(ratio - 1.0) < 0.15, f"omega_0^2 / theory = {ratio:.3f} (omega_d = {w:.1f}, gamma = {g:.1f} 1/s)"
+    assert abs(ratio - 1.0) < 0.08, f"omega_0^2 / theory = {ratio:.3f} (omega_d = {w:.1f}, gamma = {g:.1f} 1/s)"

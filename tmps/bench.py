@@ -231,7 +231,6 @@ def compare_solvers(args) -> int:
     from dataclasses import replace
 
     from . import backend
-    from .pressure_system import PressureSystem
     from .scene import load_scene
     from .stepper import Solver
     from .timestep import choose_dt
@@ -244,7 +243,7 @@ def compare_solvers(args) -> int:
         solver.step(choose_dt(scene, solver.last.max_speed))
     ps = solver.pressure
     A_full, b_full = ps.scipy()
-    unk = PressureSystem.unknowns(solver.state)
+    unk = solver.pressure.unknowns(solver.state)
     A, b = A_full[unk][:, unk].tocsr(), b_full[unk]
     tol = scene.numerics.solver.cg_tol
     x_keep = ps.p_solve.to_numpy()

@@ -30,6 +30,7 @@ class Constants:
     skin: float  # m, Verlet skin of the neighbour list
     n0_pnd: float  # n0 at r_pnd: reference of the source term and the density surface rule
     n0_grad: float  # n0 at r_grad: normalises the pressure gradient (eq. 4) and the divergence
+    n0_lap: float  # n0 at r_lap: the full weight sum that space potential particles complete
     c_lap: float  # 1/m^2, 2d/(lambda n0) at r_lap: pressure Laplacian coefficient (eq. 5)
     c_visc: float  # 1/s, nu 2d/(lambda n0) at r_visc: viscosity coefficient (eq. 5 applied to u)
     c_div: float  # d/n0 at r_grad: velocity divergence coefficient
@@ -51,7 +52,7 @@ class Constants:
         return cls(
             r_pnd=pnd.re, r_grad=grad.re, r_lap=lap.re, r_visc=visc.re,
             r_list=(num.re_max + r.skin) * l0, r_col=num.collision.distance * l0, skin=r.skin * l0,
-            n0_pnd=pnd.n0, n0_grad=grad.n0,
+            n0_pnd=pnd.n0, n0_grad=grad.n0, n0_lap=lap.n0,
             c_lap=2 * DIM / (lap.lam * lap.n0),
             c_visc=scene.physics.nu * 2 * DIM / (visc.lam * visc.n0),
             c_div=DIM / grad.n0,

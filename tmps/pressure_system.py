@@ -4,8 +4,10 @@ Stage 5 of the step, split as in PySPH's pressure solvers:
 
     5a source      b_i from n* and <div u*>          (paper eq. 7; mixed source)
     5b assembly    A's off-diagonals and diagonal    (eq. 5 as a matrix)
-    5c Dirichlet   unknowns outside the set (p = 0 at the free surface,
-                   dummies, deactivated particles) are zeroed in the warm start
+    5c Dirichlet   unknowns outside the set (p = 0 at the free surface with
+                   free_surface = dirichlet, dummies, deactivated particles)
+                   are zeroed in the warm start; free_surface = spp has no
+                   Dirichlet particles (kernels/spp.py, kernels/pressure.py)
     5d solve       preconditioned CG in f64          (``kernels.linsolve``)
        store       p = the solution (negative values clamped if asked)
 
@@ -23,7 +25,7 @@ import numpy as np
 import taichi as ti
 
 from .constants import Constants
-from .kernels import linsolve, pressure
+from .kernels import linsolve, pressure, spp
 from .kinds import FLUID, WALL
 from .params import LinearSolver, PressureEquation
 from .particles import ParticleState
@@ -62,6 +64,9 @@ class PressureSystem:
         self.cg_r, self.cg_z, self.cg_d, self.cg_q = (ti.field(ti.f64, count) for _ in range(4))
         self.ssor_xh, self.ssor_t = ti.field(ti.f64, count), ti.field(ti.f64, count)
         self.info = ti.field(ti.f64, 4)  # iterations, residual, ||b||, initial residual
+        self.fs = pressure.FREE_SURFACES[equation.free_surface]
+        # weight of each particle's space potential particle (free_surface = spp only)
+        self.spp_w = ti.field(ti.f64, count) if equation.free_surface == "spp" else self.b
         self._alloc_matrix()
 
     def _alloc_matrix(self) -> None:
@@ -76,7 +81,7 @@ class PressureSystem:
         if c.source == "mixed":
             pressure.velocity_divergence(s.pos, s.vel, s.kind, nl.start, nl.nbr, c.r_grad, self.wk, c.c_div, s.div)
         coef_pnd, coef_div = c.source_coefficients(dt)
-        pressure.source_term(s.kind, s.surface, s.pnd, s.div, c.n0_pnd, coef_pnd, coef_div, self.b)
+        pressure.source_term(s.kind, s.surface, s.pnd, s.div, c.n0_pnd, coef_pnd, coef_div, self.fs, self.b)
 
     # 5b
     def assemble(self, s: ParticleState, dt: float) -> None:
@@ -84,13 +89,16 @@ class PressureSystem:
         c, nl = self.const, self.nl
         if self.a_capacity != nl.capacity:  # the neighbour list grew
             self._alloc_matrix()
+        if self.equation.free_surface == "spp":
+            spp.spp_weights(s.pos, s.kind, nl.start, nl.nbr, c.r_lap, c.n0_lap, self.wk, self.spp_w)
         pressure.fill_matrix(s.pos, s.kind, s.surface, nl.start, nl.nbr, c.r_lap, self.wk, c.c_lap,
-                             c.diagonal_extra(dt), self.a_lo, self.a_len, self.a_col, self.a_val, self.diag)
+                             c.diagonal_extra(dt), self.fs, self.spp_w, self.a_lo, self.a_len, self.a_col,
+                             self.a_val, self.diag)
 
     # 5c
     def apply_dirichlet(self, s: ParticleState) -> None:
         """Zero the warm start outside the unknowns (p = 0 on the free surface)."""
-        pressure.mask_unknowns(s.kind, s.surface, self.p_solve)
+        pressure.mask_unknowns(s.kind, s.surface, self.fs, self.p_solve)
 
     # 5d
     def solve(self, s: ParticleState) -> SolveInfo:
@@ -109,11 +117,12 @@ class PressureSystem:
                          initial_residual=float(res0))
 
     # -- host views (tests, benchmarks) --------------------------------------
-    @staticmethod
-    def unknowns(s: ParticleState) -> np.ndarray:
-        """Host mask of the unknowns: fluid and pressure-wall particles not at the free surface."""
+    def unknowns(self, s: ParticleState) -> np.ndarray:
+        """Host mask of the unknowns: fluid and pressure-wall particles (with the Dirichlet
+        surface, those not judged at the free surface)."""
         kind = s.kind.to_numpy()
-        return ((kind == FLUID) | (kind == WALL)) & (s.surface.to_numpy() == 0)
+        out = (kind == FLUID) | (kind == WALL)
+        return out & (s.surface.to_numpy() == 0) if self.equation.free_surface == "dirichlet" else out
 
     def scipy(self):
         """(A, b): the current matrix as scipy CSR over all particle indices, and b."""

@@ -69,6 +69,7 @@ class Solver:
         self.const = Constants.from_scene(scene)
         self.wk = WEIGHTS[self.num.radii.weight]
         self.rule = surface.RULES[self.num.surface.rule]
+        self.gradient = correction.GRADIENTS[self.num.pressure.gradient]
         self.timer = timer or StageTimer()
         self.state = ParticleState(scene.particles)
         c, d = self.const, scene.domain
@@ -144,7 +145,7 @@ class Solver:
     def correct(self, dt: float) -> None:
         """Stage 6: u^{n+1} = u* - (dt/rho) <grad p>, x^{n+1} = x* + dt (u^{n+1} - u*) (eq. 4)."""
         s, nl, c = self.state, self.nl, self.const
-        correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, c.r_grad, self.wk,
+        correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, c.r_grad, self.wk, self.gradient,
                                      c.gradient_coefficient(dt), s.dvel)
         correction.apply_velocity_change(s.pos, s.vel, s.kind, s.dvel, dt)
 

@@ -1,11 +1,23 @@
 """Pressure gradient and the velocity / position correction (paper eq. 4 and the
 correction that ends the semi-implicit step, paper section III).
 
-    <grad p>_i = (d / n0) sum_j (p_j - p_hat_i) x_ij w(r_ij) / r_ij^2   (paper eq. 4)
+    <grad p>_i = (d / n0) sum_j P_ij x_ij w(r_ij) / r_ij^2             (paper eq. 4)
 
-at re = re_grad over non-dummy neighbours, p_hat_i = min(p_i, p_j) over the
-same neighbours (Koshizuka and Oka 1996).  Then for fluid particles
-    u' = -(dt / rho) <grad p>_i,   u = u* + u',   x = x* + dt u'.
+at re = re_grad over non-dummy neighbours, with the pair term P_ij chosen by
+the ``gradient`` parameter:
+
+    pmin  P_ij = p_j - p_hat_i, p_hat_i = min(p_i, p_j) over the same
+          neighbours (Koshizuka and Oka 1996; the paper's eq. 4).  Not
+          antisymmetric: within re_grad of a p = 0 particle the pair forces
+          have no reaction, and a still tank gains energy at its surface.
+    sum   P_ij = p_i + p_j: antisymmetric (the pair forces of i on j and of
+          j on i are opposite, so momentum is conserved; OpenMPS's midpoint
+          gradient; Khayyer and Gotoh 2008 build CMPS on it).  Not exact for
+          a constant field on an incomplete neighbourhood, so it wants full
+          support: pressure walls deep enough that no dummy lies within
+          re_grad of a fluid particle (true for re_grad <= re_lap).
+
+Then for fluid particles u' = -(dt / rho) <grad p>_i, u = u* + u', x = x* + dt u'.
 """
 
 import taichi as ti
@@ -14,21 +26,26 @@ from .weight import w
 
 from ..kinds import DUMMY, FLUID
 
+GRADIENTS = {"pmin": 0, "sum": 1}
+
 
 @ti.kernel
 def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(), start: ti.template(),
-                      nbr: ti.template(), re: float, wk: ti.template(), c_grad: float, dvel: ti.template()):
-    """dvel_i = -c_grad sum_j (p_j - p_hat_i) x_ij w_ij / r_ij^2;  c_grad = (dt/rho) d/n0."""
+                      nbr: ti.template(), re: float, wk: ti.template(), form: ti.template(), c_grad: float,
+                      dvel: ti.template()):
+    """dvel_i = -c_grad sum_j P_ij x_ij w_ij / r_ij^2;  c_grad = (dt/rho) d/n0;
+    form = GRADIENTS[name] (module docstring)."""
     for i in pos:
         du = ti.Vector([0.0, 0.0])
         if kind[i] == FLUID:
             p_hat = p[i]
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                if kind[j] != DUMMY:
-                    r_ij = (pos[j] - pos[i]).norm()
-                    if r_ij < re:
-                        p_hat = ti.min(p_hat, p[j])
+            if ti.static(form == GRADIENTS["pmin"]):
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    if kind[j] != DUMMY:
+                        r_ij = (pos[j] - pos[i]).norm()
+                        if r_ij < re:
+                            p_hat = ti.min(p_hat, p[j])
             g = ti.Vector([0.0, 0.0])
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
@@ -36,7 +53,10 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
                     x_ij = pos[j] - pos[i]
                     r2 = x_ij.dot(x_ij)
                     if r2 > 0.0:
-                        g += (p[j] - p_hat) * x_ij * w(ti.sqrt(r2), re, wk) / r2
+                        if ti.static(form == GRADIENTS["pmin"]):
+                            g += (p[j] - p_hat) * x_ij * w(ti.sqrt(r2), re, wk) / r2
+                        else:
+                            g += (p[i] + p[j]) * x_ij * w(ti.sqrt(r2), re, wk) / r2
             du = -c_grad * g
         dvel[i] = du
 

@@ -14,8 +14,21 @@ pressure-wall particles not judged at the free surface):
     b_i  = gamma (rho / dt^2) (n*_i - n0) / n0
            - (1 - gamma) (rho / dt) <div u*>_i              (source = mixed)
 
-c = 2d/(lambda n0).  Surface particles are Dirichlet p = 0: they keep their
-w in the diagonal and drop out of the row.  Dummy particles take no part
+c = 2d/(lambda n0).  The free surface (``free_surface``):
+
+    dirichlet  particles judged at the free surface are Dirichlet p = 0:
+               they keep their w in the diagonal and drop out of the row
+               (Koshizuka and Oka 1996; the paper).
+    spp        space potential particles (Tsuruta, Khayyer and Gotoh 2015,
+               Int. J. Comput. Fluid Dyn. 29, 100; OpenMPS): no particle is
+               Dirichlet, every fluid and pressure-wall particle is an
+               unknown; one whose weight sum at re_lap falls short of n0
+               gets one virtual p = 0 neighbour of weight w_s = n0 - n_i
+               (``kernels/spp.py``): A_ii += c w_s, and its number-density
+               source uses max(n*_i, n0) (the virtual particle fills the
+               missing density, so a surface particle is not sucked in).
+
+Dummy particles take no part
 (Koshizuka's textbook MPS).  gamma is the source relaxation (``relax``,
 textbook 0.2, for the pnd source; ``mixed_gamma`` for the mixed one) and alpha the artificial compressibility (``compressibility``,
 Ikeda et al. 2001), both documented stabilisers.  alpha > 0 also keeps A
@@ -33,9 +46,16 @@ from .weight import w
 from ..kinds import DUMMY, FLUID, WALL
 
 
+FREE_SURFACES = {"dirichlet": 0, "spp": 1}
+
+
 @ti.func
-def is_unknown(kind, surface, i):
-    return (kind[i] == FLUID or kind[i] == WALL) and surface[i] == 0
+def is_unknown(kind, surface, i, fs: ti.template()):
+    """Fluid and pressure-wall particles; with the Dirichlet surface, not those judged at it."""
+    out = kind[i] == FLUID or kind[i] == WALL
+    if ti.static(fs == FREE_SURFACES["dirichlet"]):
+        out = out and surface[i] == 0
+    return out
 
 
 @ti.kernel
@@ -59,36 +79,44 @@ def velocity_divergence(pos: ti.template(), vel: ti.template(), kind: ti.templat
 
 @ti.kernel
 def source_term(kind: ti.template(), surface: ti.template(), nd: ti.template(), div: ti.template(), n0: float,
-                coef_pnd: ti.f64, coef_div: ti.f64, b: ti.template()):
-    """b_i = coef_pnd (n*_i - n0)/n0 - coef_div <div u*>_i  (Pa/m^2).
+                coef_pnd: ti.f64, coef_div: ti.f64, fs: ti.template(), b: ti.template()):
+    """b_i = coef_pnd (n*_i - n0)/n0 - coef_div <div u*>_i  (Pa/m^2); with the spp
+    surface, n*_i is replaced by max(n*_i, n0) (fs = FREE_SURFACES[name]).
 
     pnd source (paper eq. 7 with relaxation): coef_pnd = gamma rho/dt^2, coef_div = 0.
     mixed source (Tanaka and Masunaga 2010, J. Comput. Phys. 229, 4279):
     coef_pnd = gamma rho/dt^2, coef_div = (1 - gamma) rho/dt."""
     for i in b:
         v = 0.0
-        if is_unknown(kind, surface, i):
-            v = coef_pnd * (ti.cast(nd[i], ti.f64) - n0) / n0 - coef_div * ti.cast(div[i], ti.f64)
+        if is_unknown(kind, surface, i, fs):
+            n = ti.cast(nd[i], ti.f64)
+            if ti.static(fs == FREE_SURFACES["spp"]):
+                n = ti.max(n, n0)
+            v = coef_pnd * (n - n0) / n0 - coef_div * ti.cast(div[i], ti.f64)
         b[i] = v
 
 
 @ti.kernel
 def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(), start: ti.template(),
                 nbr: ti.template(), re: float, wk: ti.template(), c_lap: ti.f64, diag_extra: ti.f64,
-                a_lo: ti.template(), a_len: ti.template(), a_col: ti.template(), a_val: ti.template(),
-                diag: ti.template()):
+                fs: ti.template(), spp_w: ti.template(), a_lo: ti.template(), a_len: ti.template(),
+                a_col: ti.template(), a_val: ti.template(), diag: ti.template()):
     """The off-diagonals of A and its diagonal ``diag``.
 
     Row i's off-diagonals sit in the slots of its neighbour list: the a_lo[i]
     entries with j < i first, then those with j > i, a_len[i] in all, at
     a_col/a_val[start[i] : start[i] + a_len[i]], so no counting pass or prefix
     sum is needed and a triangular sweep reads only its half.
-    c_lap = 2d/(lambda n0) (1/m^2); diag_extra = alpha rho / dt^2 (1/m^2)."""
+    c_lap = 2d/(lambda n0) (1/m^2); diag_extra = alpha rho / dt^2 (1/m^2).
+    fs = FREE_SURFACES[name]; with spp, spp_w[i] is the weight of i's space potential
+    particle (p = 0): it adds c_lap spp_w[i] to the diagonal only."""
     for i in pos:
         lo = start[i]  # next lower slot, filled upward
         hi = start[i + 1]  # one past the next upper slot, filled downward
-        if is_unknown(kind, surface, i):
+        if is_unknown(kind, surface, i, fs):
             d = diag_extra
+            if ti.static(fs == FREE_SURFACES["spp"]):
+                d += c_lap * ti.cast(spp_w[i], ti.f64)
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
                 if kind[j] != DUMMY:
@@ -96,7 +124,7 @@ def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(),
                     a_ij = c_lap * ti.cast(w(r_ij, re, wk), ti.f64)
                     if r_ij < re:
                         d += a_ij
-                        if is_unknown(kind, surface, j):
+                        if is_unknown(kind, surface, j, fs):
                             if j < i:
                                 a_col[lo] = j
                                 a_val[lo] = -a_ij
@@ -118,10 +146,10 @@ def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(),
 
 
 @ti.kernel
-def mask_unknowns(kind: ti.template(), surface: ti.template(), x: ti.template()):
+def mask_unknowns(kind: ti.template(), surface: ti.template(), fs: ti.template(), x: ti.template()):
     """x_i = 0 where i is not an unknown (Dirichlet p = 0, dummies, deactivated particles)."""
     for i in x:
-        if not is_unknown(kind, surface, i):
+        if not is_unknown(kind, surface, i, fs):
             x[i] = 0.0
 
 
