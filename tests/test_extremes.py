@@ -163,10 +163,6 @@ def test_fluid_leaving_the_domain_is_deactivated_counted_and_frozen():
     assert np.array_equal(z["kind"][others], scene.particles.kind[others])  # nobody else changed kind
 
 
-@pytest.mark.xfail(strict=True, reason="tmps/kernels/neighbours.py: NeighbourList.update rebuilds only when an "
-                   "active particle moved skin/2, so the lists built before the deactivation keep the "
-                   "deactivated particle (measured: in 10 lists of this still block, 2.8 l0 from them, inside "
-                   "r_grad = r_lap = 4 l0), and the stages, which filter only DUMMY, still gather it")
 def test_a_deactivated_particle_is_in_no_neighbour_list_after_its_step():
     from tmps.stepper import Solver
 

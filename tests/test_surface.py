@@ -50,11 +50,8 @@ def test_paper_rule_misjudges_fewer_interior_particles_than_classic_rule():
 
 
 # -- the quadrant rule alone (surface_rule = quadrant) -------------------------------
-QUADRANT_BUG = ("tmps/kernels/surface.py: x_ij on an axis goes to (+,+), (+,-) or (-,+), never to (-,-), and "
-                "r_out = 4 l0 lies on a lattice shell; on the perfect lattice the (-,-) quadrant of "
-                "[2.1, 4) l0 holds 8 (staggered; 9 when round-off lets an r = 4 l0 point in) or 7 (square) "
-                "particles <= quad_min = 8, so interior particles are flagged (measured: 216 of 525 "
-                "staggered and 400 of 400 square particles deeper than 4 l0)")
+# the quadrant rule once put axis neighbours only into (+,+), (+,-), (-,+) and let round-off decide the
+# ring at r_out = 4 l0, flagging 216 of 525 staggered and all square interior particles (now fixed)
 
 
 @pytest.mark.parametrize("lattice", ["staggered", "square"])
@@ -64,7 +61,6 @@ def test_quadrant_rule_flags_the_outer_layer_of_a_still_block(lattice):
     assert f[depth_from_edge(p.pos) < 0.5 * L0].all()
 
 
-@pytest.mark.xfail(strict=True, reason=QUADRANT_BUG)
 @pytest.mark.parametrize("lattice", ["staggered", "square"])
 def test_quadrant_rule_flags_no_particle_deeper_than_the_annulus_reach(lattice):
     """A particle deeper than quad_outer = 4 l0 has a full annulus in every quadrant."""

@@ -167,6 +167,8 @@ class Solver:
         s = self.state
         nonfinite = int(diagnostics.count_nonfinite(s.pos, s.vel, s.p, s.kind))
         left = int(diagnostics.deactivate_outside(s.pos, s.kind, self._inside_lo, self._inside_hi))
+        if left:
+            self.nl.stale = True  # the next refresh rebuilds: deactivated particles leave every list
         return StepStats(cg_iterations=solve.iterations, cg_residual=solve.residual, left_domain=left,
                          nonfinite=nonfinite, max_speed=self.max_speed(),
                          max_density_ratio=float(diagnostics.max_fluid_density(s.pnd, s.kind)) / self.const.n0_pnd)

@@ -16,6 +16,9 @@ Preconditioners
             on A^ = (D/w + L)^-1 A (D/w + U)^-1, whose product costs one
             backward and one forward sweep over half the entries each, i.e.
             about one matrix-vector product per iteration.
+Every scalar and vector here is f64, whatever the particle-state precision
+(accumulators start from an f64 zero: a bare 0.0 would take the default
+float type, f32 under precision=f32).
 Convergence: the target is ||b - A x|| <= tol ||b||.  The Jacobi solver stops
 when its recursive residual meets it; the SSOR solver iterates on the
 transformed residual and tightens its internal target until the true residual
@@ -38,7 +41,7 @@ def matvec(a_start, a_len, a_col, a_val, diag, v, out, n: ti.i32):
 @ti.func
 def norm(v, n: ti.i32):
     """||v|| (serial sum, deterministic)."""
-    s = 0.0
+    s = ti.cast(0.0, ti.f64)
     for i in range(n):
         s += v[i] * v[i]
     return ti.sqrt(s)
@@ -48,7 +51,7 @@ def norm(v, n: ti.i32):
 def residual_norm(a_start, a_len, a_col, a_val, diag, b, x, q, n: ti.i32):
     """||b - A x||, with q = A x as scratch."""
     matvec(a_start, a_len, a_col, a_val, diag, x, q, n)
-    s = 0.0
+    s = ti.cast(0.0, ti.f64)
     for i in range(n):
         e = b[i] - q[i]
         s += e * e
@@ -61,16 +64,16 @@ def cg_update(x, r, z, d, q, diag, jacobi: ti.template(), inv_omega, rz, n: ti.i
     alpha = rz / (d.q), x += alpha d, r -= alpha q, z = M^-1 r (Jacobi: r / D;
     the SSOR-transformed system: r D / w), d = z + beta d.
     Returns (||r||^2, r.z, ok); ok = 0 on breakdown (d.q <= 0) with nothing changed."""
-    dq = 0.0
+    dq = ti.cast(0.0, ti.f64)
     for i in range(n):
         dq += d[i] * q[i]
-    rr = 0.0
+    rr = ti.cast(0.0, ti.f64)
     rz_new = rz
     ok = 0
     if dq > 0.0:
         ok = 1
         alpha = rz / dq
-        rz_new = 0.0
+        rz_new = ti.cast(0.0, ti.f64)
         for i in range(n):
             x[i] += alpha * d[i]
             r[i] -= alpha * q[i]
@@ -98,8 +101,8 @@ def pcg_jacobi(a_start: ti.template(), a_len: ti.template(), a_col: ti.template(
         n = b.shape[0]
         b_norm = norm(b, n)
         matvec(a_start, a_len, a_col, a_val, diag, x, q, n)
-        rz = 0.0
-        rr = 0.0
+        rz = ti.cast(0.0, ti.f64)
+        rr = ti.cast(0.0, ti.f64)
         for i in range(n):
             r[i] = b[i] - q[i]
             rr += r[i] * r[i]
@@ -112,7 +115,7 @@ def pcg_jacobi(a_start: ti.template(), a_len: ti.template(), a_col: ti.template(
         if b_norm == 0.0:
             for i in range(n):
                 x[i] = 0.0
-            rr = 0.0
+            rr = ti.cast(0.0, ti.f64)
         while it < max_iter and ti.sqrt(rr) > tol * b_norm:
             matvec(a_start, a_len, a_col, a_val, diag, d, q, n)
             rr_new, rz_new, ok = cg_update(x, r, z, d, q, diag, True, 1.0, rz, n)
@@ -180,8 +183,8 @@ def pcg_ssor(a_start: ti.template(), a_lo: ti.template(), a_len: ti.template(), 
             r[i] = s / (diag[i] * inv_omega)
         bh_norm = norm(r, n)
         eisenstat_product(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, xh, t, q, n)
-        rr = 0.0
-        rz = 0.0
+        rr = ti.cast(0.0, ti.f64)
+        rz = ti.cast(0.0, ti.f64)
         for i in range(n):
             r[i] -= q[i]
             z[i] = diag[i] * inv_omega * r[i]
@@ -190,7 +193,7 @@ def pcg_ssor(a_start: ti.template(), a_lo: ti.template(), a_len: ti.template(), 
             rz += r[i] * z[i]
         it = 0
         target = tol  # on ||r^|| / ||b^||, tightened until the true residual meets tol
-        true_rel = 0.0
+        true_rel = ti.cast(0.0, ti.f64)
         while True:
             while it < max_iter and ti.sqrt(rr) > target * bh_norm and b_norm > 0.0:
                 eisenstat_product(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, d, t, q, n)

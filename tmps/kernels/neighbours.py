@@ -154,6 +154,7 @@ class NeighbourList:
         self.pos_ref = ti.Vector.field(2, real, n)
         self.builds = 0
         self.total = 0
+        self.stale = False  # set when a particle was deactivated: the next update rebuilds
 
     def _grid_args(self):
         return (ti.math.vec2(*self.origin), 1.0 / self.h, self.nx, self.ny, self.cell_start, self.cell_ids)
@@ -168,10 +169,12 @@ class NeighbourList:
             self.nbr = ti.field(ti.i32, self.capacity)  # new field: kernels recompile once
         fill_neighbours(pos, kind, *self._grid_args(), self.r_list, self.start, self.nbr, self.pos_ref)
         self.builds += 1
+        self.stale = False
 
     def update(self, pos, kind) -> bool:
-        """Rebuild if some particle moved more than skin/2 since the last build."""
-        if self.builds == 0 or 2.0 * max_displacement(pos, self.pos_ref, kind) >= self.skin:
+        """Rebuild if some particle moved more than skin/2 since the last build, or the
+        list is stale (a particle was deactivated and must leave every list)."""
+        if self.builds == 0 or self.stale or 2.0 * max_displacement(pos, self.pos_ref, kind) >= self.skin:
             self.build(pos, kind)
             return True
         return False
@@ -179,7 +182,7 @@ class NeighbourList:
     def dump(self) -> dict:
         """The list as arrays (checkpoints): a resumed run continues with the same list, bit for bit."""
         return {"nl_start": self.start.to_numpy(), "nl_nbr": self.nbr.to_numpy()[: self.total],
-                "nl_pos_ref": self.pos_ref.to_numpy(), "nl_builds": self.builds}
+                "nl_pos_ref": self.pos_ref.to_numpy(), "nl_builds": self.builds, "nl_stale": self.stale}
 
     def restore(self, data: dict) -> None:
         """Inverse of ``dump``."""
@@ -193,6 +196,7 @@ class NeighbourList:
         self.nbr.from_numpy(nbr)
         self.pos_ref.from_numpy(data["nl_pos_ref"].astype(self.pos_ref.to_numpy().dtype))
         self.builds = int(data["nl_builds"])
+        self.stale = bool(data["nl_stale"])
 
     def host_lists(self) -> list[np.ndarray]:
         """The lists as numpy arrays (for tests)."""

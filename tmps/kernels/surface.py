@@ -1,9 +1,15 @@
 """Free-surface judgement (paper section III.4).
 
 density   surface if n*_i < beta n0                     (Koshizuka and Oka 1996)
-quadrant  split the annulus r_in <= r < r_out around i into the quadrants
+quadrant  split the annulus r_in <= r <= r_out around i into the quadrants
           (+,+), (+,-), (-,-), (-,+) of x_ij; surface if some quadrant holds
           quad_min particles or fewer                    (paper III.4)
+          A neighbour on an axis (|x| or |y| below 1e-6 r_out) counts half in
+          each of the two quadrants it borders, and both radii carry a
+          relative allowance of 1e-6, so a perfect lattice gives four equal
+          counts whatever the round-off: interior counts are 10.5 per quadrant
+          on the staggered lattice and 9 on the square one for 2.1-4.0 l0
+          (the ring at exactly 4 l0 included).
 and       density and quadrant: the annulus vetoes false surface particles
           [our reading of paper III.4]
 
@@ -16,7 +22,9 @@ deep wall particle always looks half empty.
 import taichi as ti
 
 from ..kinds import FLUID, WALL
+
 RULES = {"and": 0, "density": 1, "quadrant": 2}
+ROUND_OFF = 1.0e-6  # relative allowance on the annulus radii and the axes
 
 
 @ti.kernel
@@ -28,23 +36,23 @@ def judge_surface(pos: ti.template(), kind: ti.template(), nd: ti.template(), st
         flag = 0
         if kind[i] == FLUID or kind[i] == WALL:
             by_density = nd[i] < beta * n0
-            q0, q1, q2, q3 = 0, 0, 0, 0
+            q0, q1, q2, q3 = 0.0, 0.0, 0.0, 0.0  # (+,+), (+,-), (-,-), (-,+)
             if ti.static(rule != 1):
+                lo2 = r_in * r_in * (1.0 - 2.0 * ROUND_OFF)
+                hi2 = r_out * r_out * (1.0 + 2.0 * ROUND_OFF)
+                eps = ROUND_OFF * r_out
                 for k in range(start[i], start[i + 1]):
                     j = nbr[k]
                     x_ij = pos[j] - pos[i]
                     r2 = x_ij.dot(x_ij)
-                    if r2 >= r_in * r_in and r2 < r_out * r_out:
-                        if x_ij[0] >= 0.0:
-                            if x_ij[1] >= 0.0:
-                                q0 += 1
-                            else:
-                                q1 += 1
-                        else:
-                            if x_ij[1] < 0.0:
-                                q2 += 1
-                            else:
-                                q3 += 1
+                    if r2 >= lo2 and r2 <= hi2:
+                        # share of the right (x > 0) and upper (y > 0) half: 1, 0 or 1/2 on an axis
+                        right = 0.5 if ti.abs(x_ij[0]) < eps else (1.0 if x_ij[0] > 0.0 else 0.0)
+                        up = 0.5 if ti.abs(x_ij[1]) < eps else (1.0 if x_ij[1] > 0.0 else 0.0)
+                        q0 += right * up
+                        q1 += right * (1.0 - up)
+                        q2 += (1.0 - right) * (1.0 - up)
+                        q3 += (1.0 - right) * up
             by_quadrant = ti.min(ti.min(q0, q1), ti.min(q2, q3)) <= quad_min
             if ti.static(rule == 0):
                 flag = ti.cast(by_density and by_quadrant, ti.i32)
