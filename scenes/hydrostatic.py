@@ -40,10 +40,15 @@ def build(p):
     particles = lay.build()
 
     # -- Physics --------------------------------------------------------------
-    rho, g, H = p.rho, p.g, p.depth
+    # the water's surface is the top of what the lattice filled: the top row of
+    # particle centres plus half a row pitch (69.3 mm for depth = 70 mm at
+    # l0 = 2 mm on the staggered lattice: 40 rows of 1.732 mm), not ``depth``
+    rho, g = p.rho, p.g
+    fluid_y = particles.pos[particles.kind == geo.FLUID, 1]
+    H = float(fluid_y.max() + 0.5 * geo.row_pitch(p.lattice, p.l0))
 
     def exact_pressure(pos):
-        """rho g (H - y) (Pa), the hydrostatic solution."""
+        """rho g (H - y) (Pa), the hydrostatic solution, H the filled depth (m)."""
         return rho * g * (H - pos[:, 1])
 
     # -- Outputs --------------------------------------------------------------
@@ -61,4 +66,4 @@ def build(p):
 
     return make_scene(NAME, vars(p), particles, domain=inner, observables=observables,
                       exact_pressure=exact_pressure, u_ref=np.sqrt(2 * g * H), error_metric=error_metric,
-                      predictions={"floor_pressure_pa": rho * g * H}, info={"rho_g_H": rho * g * H})
+                      predictions={"floor_pressure_pa": rho * g * H}, info={"rho_g_H": rho * g * H, "filled_depth": H})

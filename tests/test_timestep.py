@@ -111,17 +111,16 @@ def test_last_steps_never_leave_a_step_below_half_dt_and_land_on_t_end():
         assert len(steps) <= math.ceil(t_end / dt * (1 + 1e-12))
 
 
-def test_auto_clock_lands_on_t_end_and_counts_its_steps():
-    s = scene(courant=0.2, u_ref=1.0, t_end=0.0105)  # dt = 2e-4 s: 51 full steps and two of 1.5e-4 s
+def test_auto_clock_lands_on_t_end_in_equal_steps():
+    s = scene(courant=0.2, u_ref=1.0, t_end=0.0105)  # dt = 2e-4 s: 52.5 steps, so 53 of 0.0105 / 53 s
     c = Clock(s)
     dts = []
     while c.running():
         dts.append(c.next_dt(0.0))
         c.advance()
-    assert c.t == s.t_end
+    assert c.t == pytest.approx(s.t_end, rel=1e-14)
     assert c.step == len(dts) == 53
-    assert dts[-3] == 2e-4 and dts[-1] == pytest.approx(1.5e-4, rel=1e-9)
-    assert dts[-2] == pytest.approx(1.5e-4, rel=1e-9)
+    np.testing.assert_allclose(dts, s.t_end / 53, rtol=1e-9)  # no step shorter than the others
 
 
 # -- Clock with a fixed dt --------------------------------------------------------
