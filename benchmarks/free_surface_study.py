@@ -8,8 +8,8 @@ settings; the figures are printed as one markdown row per case and written to
 OUT/study.json.  Cases and figures:
 
     tank  still tank (scenes/hydrostatic.py), --tank-l0, --tank-t s: kinetic
-          energy at 0.25, 1, 2 and 5 s (J/m; the row just before a time, so the
-          shortened last step does not count), u_max after 0.2 s (m/s, target
+          energy at 0.25, 1, 2 s and at the end (J/m; the last row before the
+          end), u_max after 0.2 s (m/s, target
           below 0.01 sqrt(gH)), the pressure RMS error over the last second in %
           of rho g H, also with its mean removed, fluid particles lost, surface
           flips per step, pressure work on surface and interior particles
@@ -78,6 +78,7 @@ def tank_figures(run: Path) -> dict:
     for when in (0.25, 1.0, 2.0, 5.0):
         if tb[-1] >= when - 1e-9:
             out[f"ke_{when:g}s"] = float(ke[np.searchsorted(tb, when - 1e-9)])
+    out["ke_end"] = float(ke[-1])  # the last row before the end
     late = tb > 0.2
     out["u_max_after_0.2s"] = float(np.max(s["max_speed"][body][late]))
     out["u_limit"] = 0.01 * float(np.sqrt(g * H))

@@ -46,8 +46,12 @@ NAME = "droplet"
 PARAMETERS = {
     # re_st = 1.5 l0: between the first (l0) and second (2 l0) neighbours along the surface;
     # at 1.0 l0 a moving surface loses its partners (measured, tests/test_surface_tension.py)
+    # the paper's free surface and gradient (p = 0 on surface particles, p_hat = min): with the
+    # default spp surface and sum gradient the n = 2 mode runs at omega^2 23 % below theory at
+    # R = 30 l0 (3.95 % with these) and a square drop relaxes less, although the Laplace pressure
+    # is closer (1.23 / 1.10 sigma/R at R = 10 / 20 l0, against 1.25 / 1.14)
     **with_surface_tension(common(g=0.0, nu=1.0e-4, t_end=0.3, l0=0.5e-3, snapshot_every=0.01,
-                                  series_every=1.0e-3), re_st=1.5),
+                                  series_every=1.0e-3, free_surface="dirichlet", gradient="pmin"), re_st=1.5),
     "shape": Param("ellipse", "", "initial shape (all of area pi radius^2): circle, square or ellipse",
                    choices=("circle", "square", "ellipse")),
     "radius": Param(5.0e-3, "m", "radius R of the circle of equal area", (1.0e-4, 1.0)),

@@ -200,7 +200,11 @@ def test_dam_break_hitting_the_corner_does_not_pass_through(scenes_dir, tmp_path
     assert read_series(tmp_path / "series.csv")["surge_front"].max() > 0.98 * L  # it did reach the corner
 
 
-def test_still_tank_for_5_s_neither_gains_energy_nor_leaks(scenes_dir, tmp_path):
+def test_still_tank_for_5_s_stays_still_gains_no_energy_and_keeps_its_pressure(scenes_dir, tmp_path):
+    """The free-surface issue's still-tank targets at the CI resolution l0 = 4 mm (the
+    study at 2 and 1 mm is benchmarks/free_surface_study.py): u_max after 0.2 s below
+    0.01 sqrt(g H), the kinetic energy at 5 s at most 10 times its value at 0.25 s,
+    no particle lost, and the total energy never above its initial value."""
     scene = load_scene(scenes_dir / "hydrostatic.py", overrides={"l0": 4e-3, "t_end": 5.0, "snapshot_every": 1.0})
     res = run(scene, tmp_path, progress=False)
     assert res.status == "finished", res.reason
@@ -214,7 +218,16 @@ def test_still_tank_for_5_s_neither_gains_energy_nor_leaks(scenes_dir, tmp_path)
         assert fluid_inside(z, 0.0, scene.values["width"], 0.0)
         assert fl.sum() == scene.particles.counts()["fluid"]
     energies = np.array(energies)
-    # no net energy input: the settling lattice releases potential energy, and
-    # the surface jitter that follows (kinetic energy ~1e-3 J/m, see README)
-    # never brings the total back to its initial value
+    # no net energy input: the settling lattice releases potential energy
     assert np.all(energies[1:] < energies[0])
+    s = read_series(tmp_path / "series.csv")
+    t, ke = s["t"], s["kinetic_energy"]
+    H = scene.info["filled_depth"]
+    # measured 0.0079 m/s against 0.0082 (free_surface = spp, gradient = sum; 0.1 m/s with the
+    # paper's dirichlet and pmin): the issue's limit itself
+    assert s["max_speed"][t > 0.2].max() < 0.01 * np.sqrt(g * H)
+    # measured KE 5.8e-6 J/m at 0.25 s and 1.8e-9 J/m at 5 s: it decays (the paper's model grew to 6e-4)
+    assert ke[-1] <= 10 * ke[np.searchsorted(t, 0.25)]
+    # pressure RMS error over the last second: measured 1.26 % of rho g H at this resolution
+    # (0.58 % at 2 mm); 1.6x for platform spread
+    assert np.mean(s["pressure_rms_error"][t >= t[-1] - 1.0]) < 0.02 * rho * g * H

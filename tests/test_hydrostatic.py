@@ -51,16 +51,17 @@ def test_hydrostatic_pressure_matches_rho_g_h(staggered):
     exact = scene.exact_pressure(pos_mean)
     rms = np.sqrt(np.mean((p_mean - exact) ** 2))
     print(f"\nRMS error {rms / rho_g_H:.3%} of rho g H")
-    # measured 0.73 %; 2x for platform and run-to-run spread (the figure was 5 %)
-    assert rms < 0.015 * rho_g_H, f"RMS error {rms:.2f} Pa = {rms / rho_g_H:.3%} of rho g H"
+    # measured 0.57 % (spp, sum; 0.73 % with the paper's dirichlet, pmin); 2x for platform and
+    # run-to-run spread
+    assert rms < 0.012 * rho_g_H, f"RMS error {rms:.2f} Pa = {rms / rho_g_H:.3%} of rho g H"
     bottom = pos_mean[:, 1] < pos_mean[:, 1].min() + 0.5 * scene.numerics.l0
     assert bottom.sum() > 30
     rel = abs(p_mean[bottom].mean() - exact[bottom].mean()) / exact[bottom].mean()
     print(f"bottom-row mean off by {rel:.3%}")
-    # measured 0.095 %; 3x, more than for the RMS: the mean of ~50 particles is a small
-    # difference of large numbers and moves with the settled state of the bottom row
-    # (the figure was 3 %)
-    assert rel < 0.003, f"bottom-row mean off by {rel:.2%}"
+    # measured 0.79 % (free_surface = spp, gradient = sum; against rho g (H_fill - y), H_fill the
+    # filled depth): a systematic offset, the height at which the model's p = 0 effectively sits;
+    # 2x for platform and run-to-run spread
+    assert rel < 0.016, f"bottom-row mean off by {rel:.2%}"
 
 
 def test_hydrostatic_water_stays_at_rest(staggered):

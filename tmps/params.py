@@ -133,12 +133,12 @@ COMMON: dict[str, Param] = {
     "compressibility": Param(0.45e-9, "1/Pa", "artificial compressibility alpha on the PPE diagonal "
                              "(Ikeda et al. 2001; 0 = off)", (0.0, 1.0e-3)),
     "clamp_negative": Param(True, "", "set negative pressures to 0 after the solve (textbook MPS)"),
-    "free_surface": Param("dirichlet", "", "free-surface condition of the pressure equation: dirichlet = p = 0 on "
+    "free_surface": Param("spp", "", "free-surface condition of the pressure equation: dirichlet = p = 0 on "
                           "the particles judged at the surface (the paper); spp = space potential particles "
                           "(Tsuruta, Khayyer and Gotoh 2015): every fluid particle is an unknown and one with "
                           "n < n0 at re_lap gets a virtual p = 0 neighbour of weight n0 - n",
                           choices=("dirichlet", "spp")),
-    "gradient": Param("pmin", "", "pressure gradient pair term: pmin = p_j - p_hat_i (Koshizuka and Oka 1996, "
+    "gradient": Param("sum", "", "pressure gradient pair term: pmin = p_j - p_hat_i (Koshizuka and Oka 1996, "
                       "the paper's eq. 4); sum = p_i + p_j (antisymmetric: conserves momentum)",
                       choices=("pmin", "sum")),
     "collision": Param(True, "", "collision model for particles closer than collision_distance "

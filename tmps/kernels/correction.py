@@ -13,9 +13,11 @@ the ``gradient`` parameter:
     sum   P_ij = p_i + p_j: antisymmetric (the pair forces of i on j and of
           j on i are opposite, so momentum is conserved; OpenMPS's midpoint
           gradient; Khayyer and Gotoh 2008 build CMPS on it).  Not exact for
-          a constant field on an incomplete neighbourhood, so it wants full
-          support: pressure walls deep enough that no dummy lies within
-          re_grad of a fluid particle (true for re_grad <= re_lap).
+          a constant field on an incomplete neighbourhood: a dummy neighbour
+          (no pressure of its own) therefore counts as p_j = p_i (a mirror,
+          zero normal gradient); leaving it out would mean p_j = -p_i, a pull
+          of 2 p_i toward every wall (measured: the dam break blows up at the
+          far-wall impact).
 
 Then for fluid particles u' = -(dt / rho) <grad p>_i, u = u* + u', x = x* + dt u'.
 """
@@ -49,14 +51,18 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
             g = ti.Vector([0.0, 0.0])
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
-                if kind[j] != DUMMY:
+                if ti.static(form == GRADIENTS["pmin"]):
+                    if kind[j] != DUMMY:
+                        x_ij = pos[j] - pos[i]
+                        r2 = x_ij.dot(x_ij)
+                        if r2 > 0.0:
+                            g += (p[j] - p_hat) * x_ij * w(ti.sqrt(r2), re, wk) / r2
+                else:
                     x_ij = pos[j] - pos[i]
                     r2 = x_ij.dot(x_ij)
                     if r2 > 0.0:
-                        if ti.static(form == GRADIENTS["pmin"]):
-                            g += (p[j] - p_hat) * x_ij * w(ti.sqrt(r2), re, wk) / r2
-                        else:
-                            g += (p[i] + p[j]) * x_ij * w(ti.sqrt(r2), re, wk) / r2
+                        p_j = p[i] if kind[j] == DUMMY else p[j]  # a dummy mirrors p_i
+                        g += (p[i] + p_j) * x_ij * w(ti.sqrt(r2), re, wk) / r2
             du = -c_grad * g
         dvel[i] = du
 
