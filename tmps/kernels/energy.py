@@ -27,7 +27,7 @@ def step_work(vel: ti.template(), dvel: ti.template(), st_acc: ti.template(), ki
     surface flags that changed); then surface_prev = surface.  dvel holds du_p of stage 6."""
     w_surface, w_interior, w_st, flips = 0.0, 0.0, 0.0, 0.0
     ti.loop_config(serialize=True)
-    for i in vel:
+    for i in range(vel.shape[0]):  # a range-for: serialize has no effect on a struct-for
         if kind[i] == FLUID:
             u = ti.cast(vel[i], ti.f64)
             du = ti.cast(dvel[i], ti.f64)
