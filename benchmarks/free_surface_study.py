@@ -42,6 +42,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from tmps import validation  # noqa: E402
+from tmps.kinds import DEACTIVATED, FLUID  # noqa: E402
 from tmps.outputs.series import read_series  # noqa: E402
 from tmps.outputs.snapshots import list_snapshots, load_snapshot  # noqa: E402
 
@@ -86,10 +87,10 @@ def tank_figures(run: Path) -> dict:
     out["p_rms_pct"] = 100 * float(np.mean(s["pressure_rms_error"][body][last])) / rho_g_H
     snaps = list_snapshots(run)
     z = load_snapshot(snaps[-2] if len(snaps) > 2 else snaps[-1])
-    fl = z["kind"] == 0
+    fl = z["kind"] == FLUID
     err = z["p"][fl] - rho_g_H * (1 - z["pos"][fl, 1] / H)
     out["p_rms_offset_free_pct"] = 100 * float(np.std(err)) / rho_g_H
-    out["lost"] = int(man["counts"]["fluid"] - np.sum(load_snapshot(snaps[-1])["kind"] == 0))
+    out["lost"] = int(man["counts"]["fluid"] - np.sum(load_snapshot(snaps[-1])["kind"] == FLUID))
     out["flips_per_step"] = float(s["surface_flips"][-1]) / max(1, man["steps"])
     out["work_p_surface"] = float(s["work_pressure_surface"][-1])
     out["work_p_interior"] = float(s["work_pressure_interior"][-1])
@@ -103,10 +104,10 @@ def drop_figures(run: Path) -> dict:
     far = 0
     for f in list_snapshots(run):
         z = load_snapshot(f)
-        fl = z["kind"] == 0
+        fl = z["kind"] == FLUID
         x = z["pos"][fl]
         c = x.mean(axis=0) if len(x) else np.zeros(2)
-        far = max(far, int(np.sum(np.linalg.norm(x - c, axis=1) > R + 3 * p["l0"])) + int(np.sum(z["kind"] == 3)))
+        far = max(far, int(np.sum(np.linalg.norm(x - c, axis=1) > R + 3 * p["l0"])) + int(np.sum(z["kind"] == DEACTIVATED)))
     t = s["t"]
     late = t >= 0.5 * t[-1]
     return {"status": man["status"], "t_end": float(t[-1]), "max_far": far, "fluid": man["counts"]["fluid"],
@@ -139,7 +140,7 @@ def pipe_figures(run: Path) -> dict:
         z = load_snapshot(f)
         if float(z["t"]) < 0.05:
             continue
-        fl = z["kind"] == 0
+        fl = z["kind"] == FLUID
         x, y, pr = z["pos"][fl, 0], z["pos"][fl, 1], z["p"][fl]
         col = (np.abs(x - xc) < w / 2 - l0) & (y > y_low + 2 * l0)
         if col.sum() < 20:

@@ -37,6 +37,7 @@ class Constants:
     r_quad_inner: float  # m, inner radius of the quadrant-rule annulus
     r_quad_outer: float  # m, outer radius of the quadrant-rule annulus
     cell_area: float  # m^2, area one particle stands for
+    particle_mass: float  # kg/m, rho cell_area: one particle per unit depth
     rho: float  # kg/m^3
     source: str  # the pressure equation's source term, "mixed" or "pnd"
     mixed_gamma: float  # weight of the number-density part of the mixed source
@@ -57,7 +58,8 @@ class Constants:
             c_visc=scene.physics.nu * 2 * DIM / (visc.lam * visc.n0),
             c_div=DIM / grad.n0,
             r_quad_inner=num.surface.quad_inner * l0, r_quad_outer=num.surface.quad_outer * l0,
-            cell_area=cell_area(r.lattice, l0), rho=scene.physics.rho,
+            cell_area=cell_area(r.lattice, l0), particle_mass=scene.physics.rho * cell_area(r.lattice, l0),
+            rho=scene.physics.rho,
             source=pe.source, mixed_gamma=pe.mixed_gamma, relax=pe.relax, compressibility=pe.compressibility,
         )
 

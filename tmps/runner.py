@@ -152,7 +152,7 @@ class Runner:
         try:
             if status != "interrupted":
                 self.outputs.record(self.clock, self.wall_s, final=True)
-            if status != "finished" or self.outputs.checkpoint_every > 0:
+            if status != "finished" or self.outputs.checkpoint_s.every > 0:
                 self.outputs.checkpoint(self.clock, self.wall_s())
         finally:
             self.outputs.flush()

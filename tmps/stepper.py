@@ -87,7 +87,6 @@ class Solver:
         self.last = StepStats()
         self.budget = EnergyBudget()
         self.surface_prev = ti.field(ti.i32, self.state.count)  # last step's flags, for the flip count
-        self.mass = self.phys.rho * c.cell_area  # kg/m, one particle per unit depth
         # the domain box widened by half a spacing: a fluid particle outside no longer touches it
         h = 0.5 * self.num.l0
         self._inside_lo, self._inside_hi = ti.math.vec2(d.x0 - h, d.y0 - h), ti.math.vec2(d.x1 + h, d.y1 + h)
@@ -154,7 +153,7 @@ class Solver:
         surface tension) and flag flips to the energy budget (``kernels/energy.py``)."""
         s, st = self.state, self.surface_tension
         w = energy.step_work(s.vel, s.dvel, st.acc if st is not None else s.acc, s.kind, s.surface,
-                             self.surface_prev, st is not None, self.mass, dt)
+                             self.surface_prev, st is not None, self.const.particle_mass, dt)
         b = self.budget
         b.work_pressure_surface += float(w[0])
         b.work_pressure_interior += float(w[1])

@@ -64,7 +64,7 @@ class SurfaceTension:
             raise ValueError("SurfaceTension needs sigma > 0 (the stage must not exist otherwise)")
         self.sigma = float(sigma)  # N/m
         self.r_st = float(re_st * l0)  # m, partner search radius
-        self.mass = float(const.rho * const.cell_area)  # kg/m, per unit depth
+        self.particle_mass = const.particle_mass  # kg/m, per unit depth
         self.r_normal = float(const.r_pnd)  # m, radius of the outward-normal estimate
         self.r_cone = float(R_CONE * l0 if r_cone is None else r_cone)  # m
         self.r_spread = float(const.r_grad if spread_radius is None else spread_radius)  # m
@@ -88,7 +88,7 @@ class SurfaceTension:
         kst.spread_weights(s.pos, s.kind, nl.start, nl.nbr, self.force, self.normal, self.r_spread, COS_SPREAD,
                            self.wsum)
         kst.spread_force(s.pos, s.kind, nl.start, nl.nbr, self.force, self.normal, self.wsum, self.r_spread,
-                         COS_SPREAD, 1.0 / self.mass, self.acc)
+                         COS_SPREAD, 1.0 / self.particle_mass, self.acc)
 
     def host(self) -> dict[str, np.ndarray]:
         """numpy copies of the last call: force (N, 2) N/m, acc (N, 2) m/s^2, partners (N,),

@@ -33,7 +33,6 @@ class Recorder:
         self.checkpoint_s = Schedule("checkpoint", checkpoint_every, checkpoint_every if checkpoint_every > 0
                                      else math.inf)
         self.schedules = (self.series_s, self.snapshot_s, self.frame_s, self.gui_s, self.checkpoint_s)
-        self.checkpoint_every = checkpoint_every
         self.vtk = vtk
         self.frames = 0  # frames rendered so far
 
@@ -60,25 +59,28 @@ class Recorder:
         """Write whatever is due at the clock's time; ``final``: also the last series row
         and snapshot if not written at this time.  ``wall_s()`` gives the run's wall time."""
         T, t = self.solver.timer, clock.t
-        host = None
+        copy = []  # the host copy of the state, fetched at most once
+
+        def host() -> dict:
+            if not copy:
+                copy.append(self.solver.state.host())
+            return copy[0]
+
         with T("output"):
             if self.series_s.due(t) or (final and self.series_s.final_due(t)):
                 self.series_s.written_at = t
-                host = self.solver.state.host()
-                self.series.add(self._row(clock, host))
+                self.series.add(self._row(clock, host()))
             if self.snapshot_s.due(t) or (final and self.snapshot_s.final_due(t)):
                 self.snapshot_s.written_at = t
-                host = host if host is not None else self.solver.state.host()
-                self.snaps.write(t, clock.step, host)
+                self.snaps.write(t, clock.step, host())
                 if self.pvd is not None:
-                    self._write_vtu(host, t)
+                    self._write_vtu(host(), t)
         if self.frame_s.due(t):
             with T("frames"):
-                host = host if host is not None else self.solver.state.host()
-                self._render(host, t)
+                self._render(host(), t)
         if self.gui_s.due(t):
             with T("frames"):
-                self.live.show(host if host is not None else self.solver.state.host(), t)
+                self.live.show(host(), t)
         if self.checkpoint_s.due(t):
             with T("output"):
                 self.checkpoint(clock, wall_s())
