@@ -64,13 +64,14 @@ def test_viscosity_laplacian_of_quadratic_is_exact(lattice, weight):
 def test_pressure_gradient_of_linear_is_exact(lattice, weight, gradient):
     """grad (5 x - 7 y + 100) = (5, -7) in the interior, for the p_hat = min shift of
     eq. 4 and for the antisymmetric sum form (exact there since sum_j x_ij w / r^2 = 0
-    on a complete lattice neighbourhood)."""
-    solver, pos, inner = make(lattice, weight)
+    on a complete lattice neighbourhood), with either weight as the gradient's own
+    (``gradient_weight``; n0 of that weight normalises it)."""
+    solver, pos, inner = make(lattice, "classic", gradient_weight=weight)
     s, nl, k = solver.state, solver.nl, solver.const
     s.p.from_numpy(5 * pos[:, 0] - 7 * pos[:, 1] + 100.0)
     # c_grad = d/n0 makes dvel = -<grad p>
-    correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk,
-                                 correction.GRADIENTS[gradient], 2.0 / k.n0_grad, s.dvel)
+    correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk_grad,
+                                 correction.GRADIENTS[gradient], 2.0 / k.n0_grad_force, s.dvel)
     grad = -s.dvel.to_numpy()
     np.testing.assert_allclose(grad[inner], np.tile([5.0, -7.0], (inner.sum(), 1)), rtol=1e-9)
 

@@ -29,7 +29,8 @@ class Constants:
     r_col: float  # m, collision distance
     skin: float  # m, Verlet skin of the neighbour list
     n0_pnd: float  # n0 at r_pnd: reference of the source term and the density surface rule
-    n0_grad: float  # n0 at r_grad: normalises the pressure gradient (eq. 4) and the divergence
+    n0_grad: float  # n0 at r_grad: normalises the velocity divergence
+    n0_grad_force: float  # n0 at r_grad with the gradient's own weight: normalises the pressure gradient (eq. 4)
     n0_lap: float  # n0 at r_lap: the full weight sum that space potential particles complete
     c_lap: float  # 1/m^2, 2d/(lambda n0) at r_lap: pressure Laplacian coefficient (eq. 5)
     c_visc: float  # 1/s, nu 2d/(lambda n0) at r_visc: viscosity coefficient (eq. 5 applied to u)
@@ -54,6 +55,7 @@ class Constants:
             r_pnd=pnd.re, r_grad=grad.re, r_lap=lap.re, r_visc=visc.re,
             r_list=(num.re_max + r.skin) * l0, r_col=num.collision.distance * l0, skin=r.skin * l0,
             n0_pnd=pnd.n0, n0_grad=grad.n0, n0_lap=lap.n0,
+            n0_grad_force=lattice_constants(r.lattice, l0, r.re_grad, r.gradient_weight).n0,
             c_lap=2 * DIM / (lap.lam * lap.n0),
             c_visc=scene.physics.nu * 2 * DIM / (visc.lam * visc.n0),
             c_div=DIM / grad.n0,
@@ -78,4 +80,4 @@ class Constants:
 
     def gradient_coefficient(self, dt: float) -> float:
         """(dt / rho) d / n0 at r_grad: turns the gradient sum of eq. 4 into a velocity change (m^3 s/kg)."""
-        return dt / self.rho * DIM / self.n0_grad
+        return dt / self.rho * DIM / self.n0_grad_force

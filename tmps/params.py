@@ -113,6 +113,9 @@ COMMON: dict[str, Param] = {
     # -- kernels and radii (multiples of l0); the README's method table says which defaults differ from the paper
     "weight": Param("classic", "", "weight function: classic = re/r - 1 (Koshizuka and Oka 1996), paper = 1 - r^2/re^2 (eq. 1)",
                     choices=("paper", "classic")),
+    "gradient_weight": Param("classic", "", "weight function of the pressure gradient alone (eq. 4): classic = "
+                             "re/r - 1, paper = 1 - r^2/re^2; the other stages keep weight",
+                             choices=("paper", "classic")),
     "re_pnd": Param(2.1, "l0", "radius of number density and source term", (1.0, 6.0)),
     "re_grad": Param(4.0, "l0", "radius of the pressure gradient", (1.0, 6.0)),
     "re_lap": Param(4.0, "l0", "radius of the Laplacian in the pressure Poisson equation", (1.0, 6.0)),
@@ -249,6 +252,7 @@ class Radii:
     l0: float  # m
     lattice: str
     weight: str
+    gradient_weight: str  # the pressure gradient's own weight function
     re_pnd: float  # l0
     re_grad: float  # l0
     re_lap: float  # l0
@@ -256,7 +260,8 @@ class Radii:
     skin: float  # l0, Verlet skin of the neighbour list
     re_st: float  # l0, surface-tension partner radius; 0 = no surface tension
 
-    FROM = {"l0": "l0", "lattice": "lattice", "weight": "weight", "re_pnd": "re_pnd", "re_grad": "re_grad",
+    FROM = {"l0": "l0", "lattice": "lattice", "weight": "weight", "gradient_weight": "gradient_weight",
+            "re_pnd": "re_pnd", "re_grad": "re_grad",
             "re_lap": "re_lap", "re_visc": "re_visc", "skin": "skin", "re_st": "re_st"}
 
 

@@ -69,6 +69,7 @@ class Solver:
         self.phys = scene.physics
         self.const = Constants.from_scene(scene)
         self.wk = WEIGHTS[self.num.radii.weight]
+        self.wk_grad = WEIGHTS[self.num.radii.gradient_weight]
         self.rule = surface.RULES[self.num.surface.rule]
         self.gradient = correction.GRADIENTS[self.num.pressure.gradient]
         self.timer = timer or StageTimer()
@@ -145,7 +146,7 @@ class Solver:
     def correct(self, dt: float) -> None:
         """Stage 6: u^{n+1} = u* - (dt/rho) <grad p>, x^{n+1} = x* + dt (u^{n+1} - u*) (eq. 4)."""
         s, nl, c = self.state, self.nl, self.const
-        correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, c.r_grad, self.wk, self.gradient,
+        correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, c.r_grad, self.wk_grad, self.gradient,
                                      c.gradient_coefficient(dt), s.dvel)
         correction.apply_velocity_change(s.pos, s.vel, s.kind, s.dvel, dt)
 
