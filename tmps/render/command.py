@@ -18,11 +18,12 @@ import numpy as np
 from ..outputs.files import atomic_path
 from .data import (FLUID, every_indices, list_snapshots, load_manifest, load_snapshot, nearest_indices, read_series,
                    run_l0, snapshot_times, view_domain)
-from .frame import LAYERS, FrameOptions, FrameRenderer, auto_speed_max, frame_path
+from .frame import FIELDS, LAYERS, MAX_DEFAULT_HEIGHT, MIN_PARTICLE_PX, FrameOptions, FrameRenderer, auto_speed_max, frame_path
 from .piv import piv_from_snapshot, write_piv_field
 from .raster import colormap_lut
 from .plots import LEVEL_COLUMNS, load_overlay, plot_levels, plot_series_overview
 from .sheet import DEFAULT_SHEET_TIMES, render_contact_sheet
+from .smooth import SUPPORT_L0, centred_window
 from . import video
 from .video import VideoFallbackWarning
 
@@ -82,9 +83,18 @@ def _layers(text: str) -> frozenset:
     return names
 
 
+def _one_line_error(parser: argparse.ArgumentParser):
+    """An argparse ``error`` that prints one line (what is wrong, where to look) and exits 2,
+    instead of the usage block and the message."""
+    def error(message: str):
+        parser.exit(2, f"{parser.prog}: error: {message} (see {parser.prog} --help)\n")
+    return error
+
+
 def add_render_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add the ``tmps render`` arguments to ``parser``."""
+    """Add the ``tmps render`` arguments to ``parser``; a bad argument is refused in one line."""
     p = parser
+    p.error = _one_line_error(p)
     p.add_argument("run_dir", metavar="RUN_DIR", help="run directory (manifest.json, series.csv, snapshots/)")
     p.add_argument("--what", choices=("pressure", "velocity", "vorticity", "both", "all"), default="pressure",
                    help="frames to draw: pressure, velocity, vorticity (from the PIV grid, diverging colours "
@@ -105,7 +115,22 @@ def add_render_arguments(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--video", choices=("mp4", "gif", "both"), help="also write anim.mp4 / anim.gif from the frames")
     p.add_argument("--fps", type=_positive, default=20.0, help="video frame rate (default 20)")
     p.add_argument("--size", type=_size, metavar="WxH",
-                   help="frame size in pixels (default: 600 px tall, width from the domain)")
+                   help=f"frame size in pixels (default: 600 px tall, or taller until a particle l0 spans "
+                        f"{MIN_PARTICLE_PX:g} px, at most {MAX_DEFAULT_HEIGHT} px; width from the domain)")
+    p.add_argument("--scale", type=_positive, default=1.0, metavar="F",
+                   help="multiply the frame size (default or --size), its text and lines by F, e.g. 2 for print "
+                        "(default 1)")
+    p.add_argument("--field", choices=FIELDS, default="particles",
+                   help="how fluid is drawn: particles (a disc per particle, default) or smooth (values "
+                        f"interpolated to pixels with a Wendland C2 kernel of radius {SUPPORT_L0:g} l0, normalised by "
+                        "the kernel sum, shown where the particle discs would be; walls stay particles); display only")
+    p.add_argument("--average", type=_positive, metavar="S",
+                   help="with --field smooth: each frame is the mean over the snapshots within S/2 seconds of its "
+                        "time (a window centred on it, shorter at the run's ends), labelled with the window and "
+                        "the number of snapshots; display only")
+    p.add_argument("--streamlines", action="store_true",
+                   help="draw streamlines of the PIV window field (matplotlib streamplot; empty windows masked) "
+                        "on velocity and vorticity frames")
     p.add_argument("--p-range", type=_float_pair, default=(0.0, 100.0), metavar="PMIN,PMAX",
                    help="pressure (Pa) at the colour map's ends, default 0,100; use --p-range=-10,100 for negatives")
     p.add_argument("--speed-range", type=_float_pair, metavar="VMIN,VMAX",
@@ -250,12 +275,16 @@ def frame_options(args: argparse.Namespace) -> FrameOptions:
     for name in (args.cmap, args.speed_cmap):
         colormap_lut(name)
     hidden = set(args.hide) | ({"arrows"} if args.arrows == "none" else set())
+    if args.average is not None and args.field != "smooth":
+        raise RenderError(f"--average {args.average:g} needs --field smooth (time means are drawn only "
+                          "in the smooth view)")
     return FrameOptions(size=args.size, p_range=tuple(args.p_range), pressure_cmap=args.cmap,
                         speed_range=tuple(args.speed_range) if args.speed_range else None,
                         vorticity_range=args.vorticity_range,
                         speed_cmap=args.speed_cmap, layers=frozenset(LAYERS) - hidden,
                         arrows="particles" if args.arrows == "particles" else "piv", window=args.window,
-                        disc_scale=args.disc_scale, cover=not args.true_size)
+                        disc_scale=args.disc_scale, cover=not args.true_size, field=args.field,
+                        average_s=args.average, streamlines=args.streamlines, scale=args.scale)
 
 
 # ----------------------------------------------------------------------------- doing
@@ -307,7 +336,9 @@ def render_frames(plan: Plan, args: argparse.Namespace, snaps: list[Path], l0: f
     files = {w: plan.frame_files(w) for w in plan.whats}
     write_piv = "velocity" in plan.whats and _writes_piv(args)
     piv_files = plan.piv_files(args.piv_format) if write_piv else []
-    jobs = [(path, {w: files[w][k] for w in plan.whats}, piv_files[k] if write_piv else None)
+    times_all = snapshot_times(snaps) if args.average is not None else None
+    jobs = [(path, {w: files[w][k] for w in plan.whats}, piv_files[k] if write_piv else None,
+             _mean_window(snaps, times_all, plan.frame_indices[k], args.average))
             for k, path in enumerate(chosen)]
     n_proc = max(1, min(args.jobs, len(jobs)))
     if n_proc > 1 and not _spawn_can_import_main():
@@ -341,6 +372,13 @@ def render_frames(plan: Plan, args: argparse.Namespace, snaps: list[Path], l0: f
              f"{plan.frames_dir}/piv_NNNNNN.{args.piv_format}")
 
 
+def _mean_window(snaps: Sequence[Path], times, i: int, seconds: float | None) -> list[Path] | None:
+    """The snapshot files of frame ``i``'s time mean (``--average``), or None without one."""
+    if seconds is None:
+        return None
+    return [snaps[j] for j in centred_window(times, float(times[i]), seconds)]
+
+
 def _spawn_can_import_main() -> bool:
     """True when processes started by ``spawn`` can re-import this program's ``__main__``
     (``python -m``, a console script or a script file; not a notebook or stdin)."""
@@ -368,15 +406,29 @@ def _init_worker(domain, l0: float, options: dict) -> None:
         except OSError:
             pass
     _WORKER.clear()
-    _WORKER.update(domain=domain, renderers={w: FrameRenderer(domain, l0, w, o) for w, o in options.items()})
+    _WORKER.update(domain=domain, renderers={w: FrameRenderer(domain, l0, w, o) for w, o in options.items()},
+                   snaps={})
+
+
+def _load_kept(path: Path) -> dict:
+    """``load_snapshot``, keeping the last few loaded: consecutive time means share most of their
+    snapshots, and the renderers cache pixel fields by the snapshot's arrays."""
+    kept = _WORKER["snaps"]
+    key = str(path)
+    if key not in kept:
+        if len(kept) >= 24:
+            kept.pop(next(iter(kept)))
+        kept[key] = load_snapshot(path)
+    return kept[key]
 
 
 def _render_one(job) -> float:
     """Render one snapshot's frames (and its gridded velocity file); returns its t (s)."""
-    path, outs, piv_file = job
-    snap = load_snapshot(path)
+    path, outs, piv_file, window = job
+    snap = _load_kept(path) if window else load_snapshot(path)
+    over = [_load_kept(p) for p in window] if window else None
     for w, out in outs.items():
-        _WORKER["renderers"][w].save(snap, out)
+        _WORKER["renderers"][w].save(snap, out, over)
     if piv_file is not None:
         field_ = piv_from_snapshot(snap, _WORKER["domain"], _WORKER["renderers"]["velocity"].window)
         write_piv_field(field_, piv_file, t=snap.get("t"))
@@ -409,9 +461,15 @@ def write_sheets(plan: Plan, args: argparse.Namespace, snaps: list[Path], times:
     for want, i in zip(plan.sheet_times, idx):
         _say(f"sheet: t = {want:g} s -> {snaps[i].name} at t = {times[i]:.4f} s")
     chosen = [load_snapshot(snaps[i]) for i in idx]
+    overs = None
+    if args.average is not None:
+        loaded = {}
+        overs = [[loaded.setdefault(j, load_snapshot(snaps[j])) for j in centred_window(times, times[i], args.average)]
+                 for i in idx]
     for w in plan.whats:
         out = plan.plots_dir / f"sheet_{w}.png"
-        lay = render_contact_sheet(chosen, out, l0=l0, domain=domain, what=w, options=frame_options(args))
+        lay = render_contact_sheet(chosen, out, l0=l0, domain=domain, what=w, options=frame_options(args),
+                                   overs=overs)
         _say(f"wrote {out} ({len(lay.panels)} panels, {lay.size[0]}x{lay.size[1]} px)")
 
 

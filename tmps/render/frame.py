@@ -9,6 +9,7 @@ call it every few simulated seconds at little cost.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Mapping
@@ -19,15 +20,22 @@ from PIL import Image, ImageDraw
 from ..outputs.files import atomic_path
 from .data import DUMMY, FLUID, WALL, Domain, domain_from_particles
 from .decor import draw_arrows, draw_colorbar, draw_scalebar, get_font
-from .piv import default_window, grid_for_domain, piv_from_snapshot, vorticity
+from .piv import PivField, default_window, grid_for_domain, mean_field, piv_from_snapshot, streamlines, vorticity
 from .raster import RGB, Rect, View, colormap_lut, fit_view, map_colors, nice_number, splat_discs
+from . import smooth
 
 #: Layers a frame may draw; all are drawn by default.
 LAYERS = ("fluid", "walls", "dummies", "arrows", "colorbar", "labels", "scalebar")
 #: What a frame shows.
 KINDS = ("pressure", "velocity", "vorticity")
-#: Default image height (px) when no size is given; the width follows the domain's aspect.
+#: Smallest default image height (px) when no size is given; the width follows the domain's aspect.
 DEFAULT_HEIGHT = 600
+#: A default frame grows until a particle (l0) is this many pixels across ...
+MIN_PARTICLE_PX = 3.0
+#: ... but not beyond this height (px): a frame's cost grows with its pixel count.
+MAX_DEFAULT_HEIGHT = 1200
+#: How fluid is drawn: one disc per particle, or the particles' values interpolated to pixels.
+FIELDS = ("particles", "smooth")
 
 
 @dataclass(frozen=True)
@@ -49,6 +57,12 @@ class FrameOptions:
         distance to the particle's third-nearest neighbour, so the gaps of a disordered lattice
         close while the free surface stays within 0.2 l0 of its true-size place; an isolated
         particle (a splash) keeps its true size.  False: every disc at the true size.
+    field: 'particles' (a disc per fluid particle) or 'smooth' (``smooth``: values interpolated
+        to pixels with a Wendland C2 kernel, Shepard-normalised, shown where the discs would be).
+    average_s: the frames are time means over windows of this many seconds (``smooth``); only
+        sets the label row here, the caller passes each frame's snapshots (``render_image``).
+    streamlines: draw streamlines of the PIV field on velocity and vorticity frames.
+    scale: multiply the frame size (default or ``size``), and so its text and lines, by this.
     """
 
     size: tuple[int, int] | None = None
@@ -70,11 +84,16 @@ class FrameOptions:
     time_format: str = "t = {t:.3f} s"
     disc_scale: float = 1.0
     cover: bool = True
+    field: str = "particles"
+    average_s: float | None = None
+    streamlines: bool = False
+    streamline_color: RGB = (20, 20, 20)
+    scale: float = 1.0
 
     def __post_init__(self):
         """Normalise list arguments to tuples / frozensets so options stay hashable."""
         for name in ("size", "p_range", "speed_range", "background", "foreground", "wall_color",
-                     "dummy_color", "arrow_color"):
+                     "dummy_color", "arrow_color", "streamline_color"):
             value = getattr(self, name)
             if value is not None:
                 object.__setattr__(self, name, tuple(value))
@@ -95,6 +114,7 @@ class FrameLayout:
     colorbar: Rect | None
     label_xy: tuple[int, int] | None
     bottom_y: int | None
+    mean_label_xy: tuple[int, int] | None = None  # second label row of time-mean frames
 
 
 def default_font_px(height: int) -> int:
@@ -102,10 +122,17 @@ def default_font_px(height: int) -> int:
     return max(9, round(height / 40))
 
 
-def _margins(layers: frozenset, font_px: int, bottom_row: bool) -> tuple[int, int, int, int]:
-    """Return (left, top, right, bottom) margins (px) around the particle area for the layers drawn."""
+def line_width_px(font_px: int) -> int:
+    """Width (px) of arrows and streamlines: 1 px, growing with the text for large frames."""
+    return max(1, round(font_px / 15))
+
+
+def _margins(layers: frozenset, font_px: int, bottom_row: bool,
+             mean_row: bool = False) -> tuple[int, int, int, int]:
+    """Return (left, top, right, bottom) margins (px) around the particle area for the layers drawn
+    (``mean_row``: a second label row, for time-mean frames)."""
     pad = max(4, font_px // 2)
-    top = round(2.0 * font_px) if "labels" in layers else pad
+    top = round((3.4 if mean_row else 2.0) * font_px) if "labels" in layers else pad
     bottom = round(2.2 * font_px) if bottom_row else pad
     right = round(6.0 * font_px) if "colorbar" in layers else pad
     return pad, top, right, bottom
@@ -122,12 +149,33 @@ def auto_size(domain: Domain, height: int, what: str, options: FrameOptions) -> 
     The width is even (video encoders need that) and between 240 and 2400 px.
     """
     font_px = options.font_px or default_font_px(height)
-    left, top, right, bottom = _margins(options.layers, font_px, _has_bottom_row(what, options))
+    left, top, right, bottom = _margins(options.layers, font_px, _has_bottom_row(what, options),
+                                        options.average_s is not None)
     (x0, y0), (x1, y1) = domain
     plot_h = max(height - top - bottom, 1)
     width = left + right + plot_h * (x1 - x0) / max(y1 - y0, 1e-12)
     width = int(min(max(width, 240), 2400))
     return width + (width % 2), int(height)
+
+
+def default_size(domain: Domain, l0: float, what: str, options: FrameOptions) -> tuple[int, int]:
+    """The frame size (width, height) px when none is given: DEFAULT_HEIGHT tall, or taller
+    until a particle (l0) spans MIN_PARTICLE_PX pixels, at most MAX_DEFAULT_HEIGHT; the
+    width follows the domain's aspect (``auto_size``)."""
+    height = DEFAULT_HEIGHT
+    for _ in range(4):  # the margins grow with the text, which grows with the height: iterate
+        size = auto_size(domain, height, what, options)
+        px = compute_layout(size, domain, what, options).view.scale * l0
+        if px >= MIN_PARTICLE_PX * (1 - 1e-9) or height >= MAX_DEFAULT_HEIGHT:
+            break
+        height = min(MAX_DEFAULT_HEIGHT, int(math.ceil(height * MIN_PARTICLE_PX / px)) + 1)
+    return auto_size(domain, height, what, options)
+
+
+def scaled_size(size: tuple[int, int], scale: float) -> tuple[int, int]:
+    """``size`` (width, height) px times ``scale``, the width kept even (video encoders need it)."""
+    w, h = (max(16, int(round(v * scale))) for v in size)
+    return w + (w % 2), h
 
 
 def compute_layout(size: tuple[int, int], domain: Domain, what: str, options: FrameOptions) -> FrameLayout:
@@ -139,7 +187,8 @@ def compute_layout(size: tuple[int, int], domain: Domain, what: str, options: Fr
     width, height = size
     font_px = options.font_px or default_font_px(height)
     bottom_row = _has_bottom_row(what, options)
-    left, top, right, bottom = _margins(options.layers, font_px, bottom_row)
+    mean_row = options.average_s is not None
+    left, top, right, bottom = _margins(options.layers, font_px, bottom_row, mean_row)
     area = (left, top, max(width - right, left + 1), max(height - bottom, top + 1))
     fitted = fit_view(domain, area)
     (x0, _), (x1, _) = domain
@@ -154,10 +203,13 @@ def compute_layout(size: tuple[int, int], domain: Domain, what: str, options: Fr
         r0 = max(top, round(1.8 * font_px)) + round(0.3 * font_px)
         r1 = max(height - bottom - round(0.5 * font_px), r0 + 2)
         colorbar = (bar_c0, r0, bar_c0 + max(8, font_px), r1)
-    label_xy = (int(round(ox)) + 2, top // 2) if "labels" in options.layers else None
+    label_xy = mean_xy = None
+    if "labels" in options.layers:
+        label_xy = (int(round(ox)) + 2, round(0.9 * font_px) if mean_row else top // 2)
+        mean_xy = (label_xy[0], round(2.3 * font_px)) if mean_row else None
     bottom_y = height - bottom // 2 if bottom_row else None
     return FrameLayout(size=(int(width), int(height)), view=view, font_px=font_px,
-                       colorbar=colorbar, label_xy=label_xy, bottom_y=bottom_y)
+                       colorbar=colorbar, label_xy=label_xy, bottom_y=bottom_y, mean_label_xy=mean_xy)
 
 
 def colorbar_title(what: str) -> str:
@@ -230,10 +282,21 @@ class FrameRenderer:
             raise ValueError(f"unknown layers {sorted(unknown)}; known: {LAYERS}")
         if self.options.arrows not in ("piv", "particles"):
             raise ValueError("arrows must be 'piv' or 'particles'")
+        if self.options.field not in FIELDS:
+            raise ValueError(f"field must be one of {FIELDS}, got {self.options.field!r}")
+        if self.options.average_s is not None and self.options.field != "smooth":
+            raise ValueError("time means (average_s) need field='smooth'")
+        if not self.options.scale > 0:
+            raise ValueError(f"scale must be positive, got {self.options.scale!r}")
         self.what = what
         self.domain = ((float(domain[0][0]), float(domain[0][1])), (float(domain[1][0]), float(domain[1][1])))
         self.l0 = float(l0)
-        size = self.options.size or auto_size(self.domain, DEFAULT_HEIGHT, what, self.options)
+        if self.options.size:
+            size = scaled_size(self.options.size, self.options.scale)
+        else:
+            size = default_size(self.domain, self.l0, what, self.options)
+            if self.options.scale != 1.0:
+                size = auto_size(self.domain, scaled_size(size, self.options.scale)[1], what, self.options)
         self.layout = compute_layout(size, self.domain, what, self.options)
         cmap = {"pressure": self.options.pressure_cmap, "velocity": self.options.speed_cmap,
                 "vorticity": VORTICITY_CMAP}[what]
@@ -241,21 +304,23 @@ class FrameRenderer:
         self.window = float(self.options.window or default_window(self.domain))
         self._static: dict[tuple[float, float, float], np.ndarray] = {}
         self._vort = None  # (the snapshot's pos, omega, PivField) of the last vorticity frame
+        self._pixels: dict[int, tuple] = {}  # id(pos) -> (pos, pixel values, mask): smooth samples, newest last
 
     @property
     def view(self) -> View:
         """The data-to-pixel map of this renderer's frames."""
         return self.layout.view
 
-    def value_range(self, snapshot: Mapping[str, np.ndarray]) -> tuple[float, float]:
-        """Return the (vmin, vmax) mapped to the colour map's ends for ``snapshot`` (Pa or m/s)."""
+    def value_range(self, snapshot: Mapping[str, np.ndarray], over=None) -> tuple[float, float]:
+        """Return the (vmin, vmax) mapped to the colour map's ends for ``snapshot`` (Pa, m/s or 1/s;
+        ``over``: the snapshots of a time mean, see ``render_image``)."""
         if self.what == "pressure":
             return tuple(map(float, self.options.p_range))
         if self.what == "vorticity":  # centred on 0: a round value at the 98th percentile of |omega|
             if self.options.vorticity_range is not None:
                 top = float(self.options.vorticity_range)
             else:
-                w = np.abs(self.vorticity_grid(snapshot)[0])
+                w = np.abs(self.mean_vorticity(over or [snapshot])[0])
                 w = w[np.isfinite(w)]
                 top = nice_number(max(float(np.percentile(w, 98)) if w.size else 0.0, 1e-3), up=True)
             return -top, top
@@ -271,6 +336,24 @@ class FrameRenderer:
             f = piv_from_snapshot(snapshot, self.domain, self.window)
             self._vort = (snapshot["pos"], vorticity(f), f)
         return self._vort[1], self._vort[2]
+
+    def mean_vorticity(self, snapshots) -> tuple[np.ndarray, PivField]:
+        """(omega (ny, nx) 1/s, PivField) of one snapshot, or of a time mean: the mean of the
+        snapshots' vorticity grids (each window over the snapshots where it holds fluid) and
+        the count-weighted mean PIV field (``piv.mean_field``)."""
+        if len(snapshots) == 1:
+            return self.vorticity_grid(snapshots[0])
+        fields = [piv_from_snapshot(s, self.domain, self.window) for s in snapshots]
+        grids = np.stack([vorticity(f) for f in fields])
+        n = np.isfinite(grids).sum(axis=0)
+        omega = np.where(n > 0, np.nansum(grids, axis=0) / np.maximum(n, 1), np.nan)
+        return omega, mean_field(fields)
+
+    def piv_field(self, snapshot: Mapping[str, np.ndarray], over=None) -> PivField:
+        """The PIV field of ``snapshot``, or the mean field over the snapshots ``over``."""
+        if over and len(over) > 1:
+            return mean_field([piv_from_snapshot(s, self.domain, self.window) for s in over])
+        return piv_from_snapshot(snapshot, self.domain, self.window)
 
     def _window_of(self, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, int, int]:
         """(iy, ix, ny, nx): the PIV window of each point (m) on this renderer's grid."""
@@ -310,7 +393,7 @@ class FrameRenderer:
             if self.what == "velocity" and "arrows" in opt.layers:
                 length = self.window * lay.view.scale
                 y = lay.bottom_y
-                draw_arrows(draw, [x], [y], [x + length], [y], opt.foreground, width=1,
+                draw_arrows(draw, [x], [y], [x + length], [y], opt.foreground, width=line_width_px(lay.font_px),
                             head_max=0.5 * lay.font_px)
                 draw.text((x + length + 6, y), f"{ref_speed:g} m/s", font=font, fill=opt.foreground,
                           anchor="lm")
@@ -328,7 +411,7 @@ class FrameRenderer:
                              self.options.foreground, thickness=thick)
 
     def _splat_particles(self, canvas: np.ndarray, snapshot: Mapping[str, np.ndarray],
-                         vrange: tuple[float, float]) -> None:
+                         vrange: tuple[float, float], over=None) -> None:
         """Draw dummies, walls, then fluid (coloured by pressure or speed) as discs of diameter l0 (times disc_scale)."""
         opt, view = self.options, self.layout.view
         kind = np.asarray(snapshot["kind"])
@@ -340,6 +423,9 @@ class FrameRenderer:
                 splat_discs(canvas, cols[sel], rows[sel], radius, np.array(color, np.uint8), view.clip)
         if "fluid" in opt.layers:
             sel = kind == FLUID
+            if opt.field == "smooth":
+                self._paint_smooth(canvas, over or [snapshot], vrange)
+                return
             if opt.cover and sel.sum() > 4:
                 self._splat_cover(canvas, snapshot, sel, cols, rows, vrange)
                 return
@@ -369,10 +455,70 @@ class FrameRenderer:
             m = levels == rad
             splat_discs(canvas, c[m], r[m], rad * view.scale, colors[m], view.clip)
 
-    def arrow_vectors(self, snapshot: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        """Return arrow anchor points (M,2) m and velocities (M,2) m/s: window means ('piv') or one particle per window."""
-        if self.options.arrows == "piv":
-            f = piv_from_snapshot(snapshot, self.domain, self.window)
+    def fluid_radii(self, snapshot: Mapping[str, np.ndarray]) -> np.ndarray:
+        """Drawn radius (m) of every particle's fluid disc: ``cover_radii`` (or l0 / 2 with
+        ``cover`` off), times ``disc_scale``."""
+        pos = np.asarray(snapshot["pos"], dtype=np.float64)
+        r = cover_radii(pos, self.l0) if self.options.cover and len(pos) > 4 else np.full(len(pos), 0.5 * self.l0)
+        return r * self.options.disc_scale
+
+    def pixel_sample(self, snapshot: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """One snapshot on the pixels of the particle area (``smooth``): (values (h, w, k),
+        fluid mask (h, w)).  Values: Shepard-interpolated pressure (Pa, k = 1) or velocity
+        (m/s, k = 2) of the fluid particles; none (k = 0) for vorticity, which comes from its
+        window grid.  The mask: the fluid discs' outline, its gaps filled (``smooth.FILL_FRACTION``).
+        A few are cached (time means reuse them)."""
+        key = id(snapshot["pos"])
+        hit = self._pixels.get(key)
+        if hit is not None and hit[0] is snapshot["pos"]:
+            return hit[1], hit[2]
+        view, clip = self.layout.view, self.layout.view.clip
+        pos = np.asarray(snapshot["pos"], dtype=np.float64)
+        sel = np.asarray(snapshot["kind"]) == FLUID
+        cols, rows = view.to_pixel(pos[sel])
+        mask = smooth.coverage_mask(cols, rows, self.fluid_radii(snapshot)[sel] * view.scale, clip)
+        if self.what == "pressure":
+            values = np.asarray(snapshot["p"], dtype=np.float64)[sel][:, None]
+        elif self.what == "velocity":
+            values = np.asarray(snapshot["vel"], dtype=np.float64)[sel]
+        else:
+            values = np.zeros((int(sel.sum()), 0))
+        radius_px = smooth.support_px(self.l0, view)
+        pix, wsum = smooth.shepard(cols, rows, values, radius_px, clip)
+        mask |= wsum >= smooth.FILL_FRACTION * smooth.interior_kernel_sum(radius_px, self.l0 * view.scale)
+        pix = pix.astype(np.float32)
+        if len(self._pixels) >= 24:
+            self._pixels.pop(next(iter(self._pixels)))
+        self._pixels[key] = (snapshot["pos"], pix, mask)
+        return pix, mask
+
+    def smooth_image(self, snapshots) -> tuple[np.ndarray, np.ndarray]:
+        """(value (h, w), mask (h, w)) on the particle area's pixels: the smooth field of one
+        snapshot or the time mean over ``snapshots`` (``smooth.time_mean``): pressure (Pa),
+        speed of the interpolated velocity (m/s), or vorticity (1/s, the window grid
+        interpolated bilinearly)."""
+        values, mask = smooth.time_mean([self.pixel_sample(s) for s in snapshots])
+        if self.what == "pressure":
+            return values[..., 0], mask
+        if self.what == "velocity":
+            return np.hypot(values[..., 0], values[..., 1]), mask
+        omega = self.mean_vorticity(list(snapshots))[0]
+        origin, _ = grid_for_domain(self.domain, self.window)
+        return smooth.grid_to_pixels(omega, origin, self.window, self.layout.view, self.layout.view.clip), mask
+
+    def _paint_smooth(self, canvas: np.ndarray, snapshots, vrange: tuple[float, float]) -> None:
+        """Paint the smooth field (``smooth_image``) on the fluid pixels of the particle area."""
+        value, mask = self.smooth_image(snapshots)
+        c0, r0, c1, r1 = self.layout.view.clip
+        h, w = smooth.clip_shape(self.layout.view.clip)
+        region = canvas[r0:r0 + h, c0:c0 + w]
+        region[mask] = map_colors(np.nan_to_num(value[mask], nan=0.0), vrange[0], vrange[1], self.lut)
+
+    def arrow_vectors(self, snapshot: Mapping[str, np.ndarray], over=None) -> tuple[np.ndarray, np.ndarray]:
+        """Return arrow anchor points (M,2) m and velocities (M,2) m/s: window means ('piv') or one
+        particle per window; for a time mean (``over``) always the mean window field."""
+        if self.options.arrows == "piv" or (over and len(over) > 1):
+            f = self.piv_field(snapshot, over)
             ok = f.valid
             return np.stack([f.x[ok], f.y[ok]], axis=1), np.stack([f.u[ok], f.v[ok]], axis=1)
         pos = np.asarray(snapshot["pos"], dtype=np.float64)
@@ -383,9 +529,10 @@ class FrameRenderer:
         _, first = np.unique(iy * (nx + 2) + ix, return_index=True)
         return pos[first], vel[first]
 
-    def _draw_arrows(self, im: Image.Image, snapshot: Mapping[str, np.ndarray], ref_speed: float) -> None:
+    def _draw_arrows(self, im: Image.Image, snapshot: Mapping[str, np.ndarray], ref_speed: float,
+                     over=None) -> None:
         """Draw velocity arrows, centred on their anchors, clipped to the particle area; ref_speed is one window long."""
-        anchors, vel = self.arrow_vectors(snapshot)
+        anchors, vel = self.arrow_vectors(snapshot, over)
         if len(anchors) == 0:
             return
         view = self.layout.view
@@ -395,32 +542,83 @@ class FrameRenderer:
         hx, hy = 0.5 * k * vel[:, 0], -0.5 * k * vel[:, 1]
         sub = im.crop((c0, r0, c1, r1))
         draw_arrows(ImageDraw.Draw(sub), cols - hx - c0, rows - hy - r0, cols + hx - c0, rows + hy - r0,
-                    self.options.arrow_color, width=1, head_max=0.35 * self.window * view.scale + 2)
+                    self.options.arrow_color, width=line_width_px(self.layout.font_px),
+                    head_max=0.35 * self.window * view.scale + 2)
         im.paste(sub, (c0, r0))
 
-    def render_image(self, snapshot: Mapping[str, np.ndarray]) -> Image.Image:
-        """Render ``snapshot`` (arrays as in a snap_*.npz) to a Pillow RGB image."""
-        vrange = self.value_range(snapshot)
+    def _draw_streamlines(self, im: Image.Image, field: PivField) -> None:
+        """Draw the streamlines of ``field`` (``piv.streamlines``) clipped to the particle area,
+        each with one arrow head half-way along it showing the flow's direction."""
+        view = self.layout.view
+        c0, r0, c1, r1 = view.clip
+        sub = im.crop((c0, r0, c1, r1))
+        draw = ImageDraw.Draw(sub)
+        width = line_width_px(self.layout.font_px)
+        head = max(3.0, 0.6 * self.layout.font_px)
+        color = self.options.streamline_color
+        for line in streamlines(field):
+            cols, rows = view.to_pixel(line)
+            cols, rows = cols - c0, rows - r0
+            draw.line(list(zip(cols.tolist(), rows.tolist())), fill=color, width=width)
+            seg = np.hypot(np.diff(cols), np.diff(rows))
+            along = np.concatenate([[0.0], np.cumsum(seg)])
+            if along[-1] < 2 * head:
+                continue
+            k = int(np.searchsorted(along, 0.5 * along[-1]))
+            k = min(max(k, 1), len(cols) - 1)
+            tip = (cols[k], rows[k])
+            d = np.array([cols[k] - cols[k - 1], rows[k] - rows[k - 1]])
+            d /= max(np.hypot(*d), 1e-12)
+            draw_arrows(draw, [tip[0] - head * d[0]], [tip[1] - head * d[1]], [tip[0]], [tip[1]], color,
+                        width=width, head_max=head)
+        im.paste(sub, (c0, r0))
+
+    def mean_label(self, over) -> str:
+        """The second label row of a time-mean frame: its window and snapshot count."""
+        ts = [float(s["t"]) for s in over if s.get("t") is not None]
+        if not ts:
+            return f"mean over {len(over)} snapshots"
+        noun = "snapshot" if len(over) == 1 else "snapshots"
+        return f"mean over {min(ts):.3f}\u2013{max(ts):.3f} s, {len(over)} {noun}"
+
+    def render_image(self, snapshot: Mapping[str, np.ndarray], over=None) -> Image.Image:
+        """Render ``snapshot`` (arrays as in a snap_*.npz) to a Pillow RGB image.
+
+        ``over``: the snapshots of a time mean (the frame's own among them; ``smooth``
+        view only): the fluid shows the mean field over them, arrows and streamlines the
+        mean window field, and a second label row says so.  ``None``: ``snapshot`` alone."""
+        if over is not None and self.options.field != "smooth":
+            raise ValueError("a time mean needs field='smooth'")
+        over = list(over) if over else None
+        vrange = self.value_range(snapshot, over)
         ref = self.ref_speed(vrange)
         canvas = self.static_layer(vrange, ref).copy()
-        self._splat_particles(canvas, snapshot, vrange)
+        self._splat_particles(canvas, snapshot, vrange, over)
         im = Image.fromarray(canvas)
+        if self.options.streamlines and self.what in ("velocity", "vorticity"):
+            self._draw_streamlines(im, self.mean_vorticity(over)[1] if over and len(over) > 1
+                                   else self.piv_field(snapshot))
         if self.what == "velocity" and "arrows" in self.options.layers:
-            self._draw_arrows(im, snapshot, ref)
+            self._draw_arrows(im, snapshot, ref, over)
+        font = get_font(self.layout.font_px)
         if self.layout.label_xy is not None and snapshot.get("t") is not None:
             ImageDraw.Draw(im).text(self.layout.label_xy, self.options.time_format.format(t=float(snapshot["t"])),
-                                    font=get_font(self.layout.font_px), fill=self.options.foreground,
+                                    font=font, fill=self.options.foreground, anchor="lm")
+        if self.layout.mean_label_xy is not None:
+            text = self.mean_label(over or [snapshot])
+            ImageDraw.Draw(im).text(self.layout.mean_label_xy, text, font=font, fill=self.options.foreground,
                                     anchor="lm")
         return im
 
-    def render(self, snapshot: Mapping[str, np.ndarray]) -> np.ndarray:
-        """Render ``snapshot`` to an (H, W, 3) uint8 RGB array."""
-        return np.asarray(self.render_image(snapshot))
+    def render(self, snapshot: Mapping[str, np.ndarray], over=None) -> np.ndarray:
+        """Render ``snapshot`` (or its time mean ``over``) to an (H, W, 3) uint8 RGB array."""
+        return np.asarray(self.render_image(snapshot, over))
 
-    def save(self, snapshot: Mapping[str, np.ndarray], path: Path) -> Path:
-        """Render ``snapshot`` and write it atomically as a PNG at ``path``; return the path."""
+    def save(self, snapshot: Mapping[str, np.ndarray], path: Path, over=None) -> Path:
+        """Render ``snapshot`` (or its time mean ``over``) and write it atomically as a PNG at ``path``;
+        return the path."""
         path = Path(path)
-        im = self.render_image(snapshot)
+        im = self.render_image(snapshot, over)
         with atomic_path(path) as tmp:
             im.save(tmp, format="PNG", compress_level=1)
         return path

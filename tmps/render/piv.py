@@ -152,3 +152,40 @@ def _write_piv_csv(field: PivField, path: Path) -> None:
         for x, y, u, v, c in zip(field.x.ravel(), field.y.ravel(), field.u.ravel(),
                                  field.v.ravel(), field.count.ravel()):
             w.writerow([repr(float(x)), repr(float(y)), repr(float(u)), repr(float(v)), int(c)])
+
+
+def mean_field(fields) -> PivField:
+    """The time mean of PIV fields on one grid: per window, the particle-count-weighted mean
+    velocity over the fields (so a window holds the mean of every particle that passed
+    through it); ``count`` is the total over the fields."""
+    fields = list(fields)
+    if len(fields) == 1:
+        return fields[0]
+    count = sum(f.count for f in fields)
+    su = sum(np.where(f.valid, f.u * f.count, 0.0) for f in fields)
+    sv = sum(np.where(f.valid, f.v * f.count, 0.0) for f in fields)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u = np.where(count > 0, su / np.maximum(count, 1), np.nan)
+        v = np.where(count > 0, sv / np.maximum(count, 1), np.nan)
+    f0 = fields[0]
+    return PivField(x=f0.x, y=f0.y, u=u, v=v, count=count, window=f0.window)
+
+
+def streamlines(field: PivField, density: float = 1.0) -> list[np.ndarray]:
+    """Streamlines of the window-mean velocity, each an (M, 2) array of points (m).
+
+    matplotlib's ``streamplot`` on the window centres: bilinear interpolation between
+    windows (exact for a linear velocity field), adaptive second-order Runge-Kutta along
+    the flow direction, a line stops at an empty window (they are masked) or at the grid's
+    edge, and ``density`` 1 spaces the lines about 1/30 of the grid apart.  No display is
+    used (an Agg figure that is never drawn); the lines depend only on the field."""
+    ny, nx = field.u.shape
+    if nx < 2 or ny < 2 or not field.valid.any():
+        return []
+    from matplotlib.figure import Figure  # deferred: only frames with streamlines pay for it
+
+    ax = Figure().add_subplot()
+    u = np.ma.masked_invalid(np.where(field.valid, field.u, np.nan))
+    v = np.ma.masked_invalid(np.where(field.valid, field.v, np.nan))
+    sp = ax.streamplot(field.x[0, :], field.y[:, 0], u, v, density=density, arrowsize=0)
+    return [np.asarray(seg, dtype=np.float64) for seg in sp.lines.get_segments() if len(seg) > 1]

@@ -12,7 +12,8 @@ from PIL import Image
 from ..outputs.files import atomic_path
 from .data import FLUID, Domain
 from .decor import draw_colorbar, get_font
-from .frame import FrameOptions, FrameRenderer, auto_size, auto_speed_max, colorbar_title, default_font_px, speed_of
+from .frame import (FrameOptions, FrameRenderer, auto_size, auto_speed_max, colorbar_title, default_font_px, scaled_size,
+                    speed_of)
 from .raster import Rect
 
 #: The paper's Fig. 6 times (s).
@@ -38,13 +39,15 @@ def common_speed_range(snapshots: Sequence[Mapping[str, np.ndarray]]) -> tuple[f
 
 def render_contact_sheet(snapshots: Sequence[Mapping[str, np.ndarray]], out_path: Path, *, l0: float,
                          domain: Domain, what: str = "pressure", options: FrameOptions | None = None,
-                         panel_height: int = DEFAULT_PANEL_HEIGHT, ncols: int | None = None) -> SheetLayout:
+                         panel_height: int = DEFAULT_PANEL_HEIGHT, ncols: int | None = None,
+                         overs: Sequence[Sequence[Mapping[str, np.ndarray]]] | None = None) -> SheetLayout:
     """Write a PNG of ``snapshots`` as panels in a grid (row by row), each labelled with its own time, and one colour bar.
 
     ``options.size``, when given, is the size of one panel; otherwise panels are
     ``panel_height`` px tall and as wide as the domain (m) needs. ``ncols``
     defaults to all panels in one row (at most 6 per row). Velocity panels share
-    one speed range unless ``options.speed_range`` is set.
+    one speed range unless ``options.speed_range`` is set.  ``options.scale`` scales the
+    panels.  ``overs``: per panel, the snapshots of its time mean (``FrameRenderer.render_image``).
     """
     if not snapshots:
         raise ValueError("a contact sheet needs at least one snapshot")
@@ -53,8 +56,9 @@ def render_contact_sheet(snapshots: Sequence[Mapping[str, np.ndarray]], out_path
         options = replace(options, speed_range=common_speed_range(snapshots))
     show_bar = "colorbar" in options.layers
     panel_opts = options.without("colorbar")
-    panel_size = options.size or auto_size(domain, panel_height, what, panel_opts)
-    renderer = FrameRenderer(domain, l0, what, replace(panel_opts, size=panel_size))
+    panel_size = scaled_size(options.size or auto_size(domain, panel_height, what, panel_opts), options.scale)
+    renderer = FrameRenderer(domain, l0, what, replace(panel_opts, size=panel_size, scale=1.0))
+    overs = list(overs) if overs is not None else [None] * len(snapshots)
     ncols = int(ncols or min(len(snapshots), 6))
     nrows = -(-len(snapshots) // ncols)
     pw, ph = panel_size
@@ -64,7 +68,7 @@ def render_contact_sheet(snapshots: Sequence[Mapping[str, np.ndarray]], out_path
     panels: list[Rect] = []
     for k, snap in enumerate(snapshots):
         c0, r0 = (k % ncols) * pw, (k // ncols) * ph
-        sheet.paste(renderer.render_image(snap), (c0, r0))
+        sheet.paste(renderer.render_image(snap, overs[k]), (c0, r0))
         panels.append((c0, r0, c0 + pw, r0 + ph))
     bar = None
     if show_bar:
