@@ -564,3 +564,202 @@ def test_coverage_aware_discs_keep_the_free_surface_within_a_quarter_particle():
     img = r.render(snap)
     c, rows = r.layout.view.to_pixel(np.array([[0.025, top + 0.75e-3 + 0.5e-3]]))
     assert (img[int(rows[0]), int(c[0])] == 255).all()  # above the surface + 0.75 l0 (+ a pixel): background
+
+
+# ----------------------------------------------------------------------------- smooth view, time means, streamlines
+
+def _pixel_centres(renderer):
+    """(x, y) in m of the pixel centres of a renderer's particle area (its clip rectangle)."""
+    v = renderer.layout.view
+    c0, r0, c1, r1 = v.clip
+    rows, cols = np.mgrid[r0:r1, c0:c1]
+    return v.xmin + (cols + 0.5 - v.ox) / v.scale, v.ymax - (rows + 0.5 - v.oy) / v.scale
+
+
+def test_smooth_view_reproduces_a_linear_field_inside_the_fluid_and_is_masked_outside():
+    """Shepard interpolation is a weighted mean of the values within the support R: exact for a
+    constant, and for f = a + g.x off by |g . (mean position - x)| <= |g| R everywhere (the
+    surface included).  Deep inside a regular lattice the weighted mean position is close to x:
+    measured 0.008 |g| l0, asserted 0.05 |g| l0.  The mask is the discs' outline: every pixel
+    within the true radius l0 / 2 of a particle shows fluid, none farther than the largest
+    disc (0.9 l0) plus half a pixel diagonal."""
+    from scipy.spatial import cKDTree
+    from tmps.render import smooth
+    from tmps.render.frame import FrameOptions, FrameRenderer
+
+    snap = make_snapshot(nx=40, ny=30, walls=False)
+    pos = snap["pos"]
+    grad = np.array([1500.0, -2500.0])  # Pa/m
+    for a, g in ((42.0, np.zeros(2)), (20.0, grad)):
+        snap = {**snap, "pos": pos.copy(), "p": a + pos @ g}  # a new pos array: the pixel cache is keyed by it
+        r = FrameRenderer(((-0.01, -0.01), (0.09, 0.07)), L0, "pressure",
+                          FrameOptions(field="smooth", size=(640, 480)))
+        x, y = _pixel_centres(r)
+        value, mask = r.smooth_image([snap])
+        err = np.abs(value - (a + g[0] * x + g[1] * y))[mask]
+        if not g.any():
+            assert err.max() < 42.0 * 1e-6  # exact (float32 storage)
+            continue
+        R = smooth.SUPPORT_L0 * L0
+        assert err.max() <= np.hypot(*g) * R
+        lo, hi = pos.min(axis=0) + R, pos.max(axis=0) - R
+        deep = mask & (x > lo[0]) & (x < hi[0]) & (y > lo[1]) & (y < hi[1])
+        assert deep.sum() > 1000
+        assert np.abs(value - (a + g[0] * x + g[1] * y))[deep].max() < 0.05 * np.hypot(*g) * L0
+    d, _ = cKDTree(pos).query(np.stack([x.ravel(), y.ravel()], axis=1))
+    d = d.reshape(x.shape)
+    half_diag = 0.5 * np.sqrt(2) / r.layout.view.scale
+    assert mask[d <= 0.5 * L0].all()
+    assert not mask[d > 0.9 * L0 + half_diag].any()
+
+
+def test_smooth_frame_of_ten_thousand_particles_takes_well_under_a_second():
+    """426 x 600 px, 10k fluid particles 3 px apart: measured 0.1 s on the 2-core machine."""
+    from tmps.render.frame import FrameOptions, FrameRenderer
+
+    snap = make_snapshot(nx=100, ny=100, walls=False)
+    for what in ("pressure", "velocity"):
+        r = FrameRenderer(((-0.01, -0.01), (0.21, 0.21)), L0, what, FrameOptions(field="smooth", size=(426, 600)))
+        t0 = time.perf_counter()
+        img = r.render(snap)
+        assert time.perf_counter() - t0 < 1.0
+        assert img.shape == (600, 426, 3)
+
+
+def test_a_time_mean_over_identical_snapshots_equals_one_snapshot():
+    from tmps.render.frame import FrameOptions, FrameRenderer
+
+    snap = make_snapshot(vel=(0.1, -0.05))
+    snap["vel"][:, 0] += snap["pos"][:, 1] * 5.0  # a shear, so the field is not uniform
+    copies = [{k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in snap.items()} for _ in range(3)]
+    for what in ("pressure", "velocity", "vorticity"):
+        opts = FrameOptions(field="smooth", size=(320, 240), speed_range=(0.0, 0.5), vorticity_range=10.0)
+        one = FrameRenderer(DOMAIN, L0, what, opts).smooth_image([snap])
+        mean = FrameRenderer(DOMAIN, L0, what, opts).smooth_image(copies)
+        np.testing.assert_array_equal(mean[1], one[1])
+        np.testing.assert_allclose(mean[0][one[1]], one[0][one[1]], rtol=1e-6, atol=1e-9)
+
+
+def test_a_time_mean_of_two_uniform_pressures_is_their_average_and_is_labelled():
+    from tmps.render.frame import FrameOptions, FrameRenderer
+
+    a, b = make_snapshot(t=0.3), make_snapshot(t=0.5)
+    a["p"][:], b["p"][:] = 20.0, 60.0
+    r = FrameRenderer(DOMAIN, L0, "pressure", FrameOptions(field="smooth", size=(320, 240), average_s=0.2))
+    value, mask = r.smooth_image([a, b])
+    assert mask.sum() > 1000
+    np.testing.assert_allclose(value[mask], 40.0, rtol=1e-6)
+    assert r.mean_label([a, b]) == "mean over 0.300\u20130.500 s, 2 snapshots"
+    img = r.render(a, over=[a, b])
+    top = img[r.layout.mean_label_xy[1] - 3:r.layout.mean_label_xy[1] + 3, r.layout.mean_label_xy[0]:]
+    assert (top < 100).any()  # the second label row is drawn
+
+
+def test_a_centred_window_holds_the_snapshots_within_half_of_it():
+    from tmps.render.smooth import centred_window
+
+    times = np.arange(11) * 0.05  # s
+    assert centred_window(times, 0.25, 0.2) == [3, 4, 5, 6, 7]
+    assert centred_window(times, 0.0, 0.2) == [0, 1, 2]  # shorter at the run's start
+    assert centred_window(times, 0.25, 0.01) == [5]  # narrower than the snapshot spacing: the frame alone
+
+
+def test_streamlines_of_a_solid_body_rotation_keep_their_radius():
+    """The PIV field of a rotation on a lattice centred in its windows is linear, and bilinear
+    interpolation reproduces it exactly, so only the integrator errs: matplotlib's RK12 keeps
+    each step's error below 0.003 of the grid (0.003 x 16 windows = 0.05 window here).
+    Asserted: every line's radius varies by under 0.1 window (measured 0.02)."""
+    from tmps.render.piv import piv_grid, streamlines
+
+    window, n, omega = 0.006, 17, 3.0  # m, windows, 1/s
+    l0 = window / 3
+    origin = (-0.5 * n * window, -0.5 * n * window)
+    g = origin[0] + (np.arange(3 * n) + 0.5) * l0
+    x, y = np.meshgrid(g, g)
+    pos = np.stack([x.ravel(), y.ravel()], axis=1)
+    vel = omega * np.stack([-pos[:, 1], pos[:, 0]], axis=1)
+    lines = streamlines(piv_grid(pos, vel, window, origin, (n, n)))
+    assert len(lines) > 10
+    for line in lines:
+        radius = np.hypot(line[:, 0], line[:, 1])
+        assert np.ptp(radius) < 0.1 * window
+    assert max(np.ptp(np.arctan2(ln[:, 1], ln[:, 0])) for ln in lines) > 3.0  # they do go round
+
+
+def test_streamlines_of_a_uniform_flow_are_straight_lines_along_it():
+    from tmps.render.piv import piv_grid, streamlines
+
+    u = np.array([0.3, 0.1])  # m/s
+    pos, _ = _lattice_flow(lambda p: p)
+    f = piv_grid(pos, np.tile(u, (len(pos), 1)), 0.004, (0.0, 0.0), (18, 18))  # the outer windows empty
+    lines = streamlines(f)
+    assert lines
+    along = u / np.hypot(*u)
+    across = np.array([-along[1], along[0]])
+    for line in lines:
+        assert np.ptp((line - line[0]) @ across) < 1e-9
+        assert np.all(np.diff(line @ along) >= 0) and np.ptp(line @ along) > 0.004  # in the flow's direction
+        inside = (line >= 0.0) & (line <= 0.004 * 15)  # never into the empty windows beyond the particles
+        assert inside.all()
+
+
+def test_streamlines_are_drawn_only_on_velocity_and_vorticity_frames():
+    from tmps.render.frame import FrameOptions, FrameRenderer
+
+    snap = make_snapshot(vel=(0.1, 0.0))
+    for what, drawn in (("velocity", True), ("vorticity", True), ("pressure", False)):
+        base = FrameOptions(size=(320, 240), speed_range=(0.0, 0.5), arrows="particles").without("arrows")
+        plain = FrameRenderer(DOMAIN, L0, what, base).render(snap)
+        lined = FrameRenderer(DOMAIN, L0, what, replace_opts(base, streamlines=True)).render(snap)
+        assert (plain != lined).any() == drawn, what
+
+
+def replace_opts(options, **changes):
+    from dataclasses import replace
+
+    return replace(options, **changes)
+
+
+def test_default_frame_size_gives_a_particle_three_pixels_up_to_a_cap():
+    from tmps.render.frame import MAX_DEFAULT_HEIGHT, MIN_PARTICLE_PX, FrameOptions, FrameRenderer
+
+    dom = ((-0.0093, -0.0091), (0.1094, 0.185))  # the pipe run's field of view, m
+    coarse = FrameRenderer(dom, 1.38e-3, "pressure")  # the default run: 3.8 px at the smallest height
+    assert coarse.layout.size[1] == 600
+    paper = FrameRenderer(dom, 0.69e-3, "velocity")
+    assert paper.layout.view.scale * 0.69e-3 >= MIN_PARTICLE_PX - 1e-9
+    assert 600 < paper.layout.size[1] < MAX_DEFAULT_HEIGHT
+    assert FrameRenderer(dom, 0.1e-3, "pressure").layout.size[1] == MAX_DEFAULT_HEIGHT
+    print_ = FrameRenderer(dom, 1.38e-3, "pressure", FrameOptions(scale=2.0))
+    assert print_.layout.size[1] == 1200 and print_.layout.font_px == 2 * coarse.layout.font_px
+    assert FrameRenderer(dom, 1.38e-3, "pressure", FrameOptions(size=(400, 300), scale=1.5)).layout.size == (600, 450)
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--average", "-1"], "argument --average: expected a positive number, got '-1'"),
+    (["--field", "foo"], "argument --field: invalid choice: 'foo'"),
+    (["--average", "0.1"], "--average 0.1 needs --field smooth"),
+    (["--scale", "0"], "argument --scale: expected a positive number"),
+])
+def test_bad_smooth_and_average_options_get_one_line_and_a_non_zero_exit(tmp_path, args, needle):
+    import os
+    import subprocess
+    import sys
+
+    run = make_run(tmp_path / "run", n_snap=2)
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    r = subprocess.run([sys.executable, "-m", "tmps.cli", "render", str(run), *args], capture_output=True,
+                       text=True, timeout=120, env=env)
+    assert r.returncode != 0
+    assert needle in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert not (run / "frames").exists()
+
+
+def test_command_writes_smooth_mean_frames_with_streamlines(tmp_path):
+    run = make_run(tmp_path / "run", n_snap=2)
+    assert render.render_command(parse([run, "--what", "all", "--field", "smooth", "--average", "0.1",
+                                        "--streamlines", "--size", "320x240"])) == 0
+    for w in ("pressure", "velocity", "vorticity"):
+        frames = sorted((run / "frames").glob(f"{w}_*.png"))
+        assert len(frames) == 2 and Image.open(frames[0]).size == (320, 240)

@@ -187,5 +187,6 @@ def streamlines(field: PivField, density: float = 1.0) -> list[np.ndarray]:
     ax = Figure().add_subplot()
     u = np.ma.masked_invalid(np.where(field.valid, field.u, np.nan))
     v = np.ma.masked_invalid(np.where(field.valid, field.v, np.nan))
-    sp = ax.streamplot(field.x[0, :], field.y[:, 0], u, v, density=density, arrowsize=0)
+    with np.errstate(invalid="ignore", divide="ignore"):  # arrowsize 0: no arrow heads (0 / 0 in their shape)
+        sp = ax.streamplot(field.x[0, :], field.y[:, 0], u, v, density=density, arrowsize=0)
     return [np.asarray(seg, dtype=np.float64) for seg in sp.lines.get_segments() if len(seg) > 1]
