@@ -763,3 +763,24 @@ def test_command_writes_smooth_mean_frames_with_streamlines(tmp_path):
     for w in ("pressure", "velocity", "vorticity"):
         frames = sorted((run / "frames").glob(f"{w}_*.png"))
         assert len(frames) == 2 and Image.open(frames[0]).size == (320, 240)
+
+
+def test_vorticity_sheet_panels_share_the_colour_bar_range(tmp_path):
+    """A slow rotation beside one ten times faster: one range (the faster's) for both panels
+    and the bar, so the slow panel is paler (each panel once took its own range)."""
+    from tmps.render.sheet import render_contact_sheet
+
+    c = np.array([0.03, 0.03])
+    snaps = []
+    for omega in (30.0, 3.0):  # 1/s
+        pos, vel = _lattice_flow(lambda p: omega * np.stack([-(p[:, 1] - c[1]), p[:, 0] - c[0]], axis=1))
+        snaps.append({"pos": pos, "vel": vel, "p": np.zeros(len(pos)), "kind": np.zeros(len(pos), np.int8),
+                      "t": 0.1})
+    out = tmp_path / "sheet.png"
+    lay = render_contact_sheet(snaps, out, l0=1e-3, domain=((0.0, 0.0), (0.06, 0.06)), what="vorticity")
+    img = np.asarray(Image.open(out)).astype(int)
+    depth = []
+    for c0, r0, c1, r1 in lay.panels:
+        centre = img[(r0 + r1) // 2, (c0 + c1) // 2]
+        depth.append(np.abs(255 - centre).sum())  # distance from white, the colour of 0
+    assert depth[0] > 3 * depth[1]

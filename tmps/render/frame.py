@@ -169,6 +169,7 @@ def default_size(domain: Domain, l0: float, what: str, options: FrameOptions) ->
         if px >= MIN_PARTICLE_PX * (1 - 1e-9) or height >= MAX_DEFAULT_HEIGHT:
             break
         height = min(MAX_DEFAULT_HEIGHT, int(math.ceil(height * MIN_PARTICLE_PX / px)) + 1)
+        height += height % 2  # even, as video encoders need
     return auto_size(domain, height, what, options)
 
 

@@ -46,7 +46,8 @@ def render_contact_sheet(snapshots: Sequence[Mapping[str, np.ndarray]], out_path
     ``options.size``, when given, is the size of one panel; otherwise panels are
     ``panel_height`` px tall and as wide as the domain (m) needs. ``ncols``
     defaults to all panels in one row (at most 6 per row). Velocity panels share
-    one speed range unless ``options.speed_range`` is set.  ``options.scale`` scales the
+    one speed range unless ``options.speed_range`` is set, vorticity panels the largest of their
+    ranges unless ``options.vorticity_range`` is.  ``options.scale`` scales the
     panels.  ``overs``: per panel, the snapshots of its time mean (``FrameRenderer.render_image``).
     """
     if not snapshots:
@@ -54,6 +55,10 @@ def render_contact_sheet(snapshots: Sequence[Mapping[str, np.ndarray]], out_path
     options = options or FrameOptions()
     if what == "velocity" and options.speed_range is None:
         options = replace(options, speed_range=common_speed_range(snapshots))
+    if what == "vorticity" and options.vorticity_range is None:  # one range for every panel and the bar
+        probe = FrameRenderer(domain, l0, what, replace(options, size=(64, 64)))
+        options = replace(options, vorticity_range=max(
+            probe.value_range(s, o)[1] for s, o in zip(snapshots, overs or [None] * len(snapshots))))
     show_bar = "colorbar" in options.layers
     panel_opts = options.without("colorbar")
     panel_size = scaled_size(options.size or auto_size(domain, panel_height, what, panel_opts), options.scale)
