@@ -201,7 +201,7 @@ def compute_layout(size: tuple[int, int], domain: Domain, what: str, options: Fr
     view = replace(fitted, ox=ox, clip=clip)
     colorbar = None
     if has_bar:
-        r0 = max(top, round(1.8 * font_px)) + round(0.3 * font_px)
+        r0 = max(top, round(1.8 * font_px)) + round((1.0 if mean_row else 0.3) * font_px)  # title below the labels
         r1 = max(height - bottom - round(0.5 * font_px), r0 + 2)
         colorbar = (bar_c0, r0, bar_c0 + max(8, font_px), r1)
     label_xy = mean_xy = None
