@@ -18,7 +18,8 @@ import numpy as np
 from ..outputs.files import atomic_path
 from .data import (FLUID, every_indices, list_snapshots, load_manifest, load_snapshot, nearest_indices, read_series,
                    run_l0, snapshot_times, view_domain)
-from .frame import FIELDS, LAYERS, MAX_DEFAULT_HEIGHT, MIN_PARTICLE_PX, FrameOptions, FrameRenderer, auto_speed_max, frame_path
+from .frame import (FIELDS, LAYERS, MAX_DEFAULT_HEIGHT, MIN_PARTICLE_PX, FrameOptions, FrameRenderer, auto_speed_max,
+                    frame_path)
 from .piv import piv_from_snapshot, write_piv_field
 from .raster import colormap_lut
 from .plots import LEVEL_COLUMNS, load_overlay, plot_levels, plot_series_overview
@@ -462,10 +463,10 @@ def write_sheets(plan: Plan, args: argparse.Namespace, snaps: list[Path], times:
         _say(f"sheet: t = {want:g} s -> {snaps[i].name} at t = {times[i]:.4f} s")
     chosen = [load_snapshot(snaps[i]) for i in idx]
     overs = None
-    if args.average is not None:
-        loaded = {}
-        overs = [[loaded.setdefault(j, load_snapshot(snaps[j])) for j in centred_window(times, times[i], args.average)]
-                 for i in idx]
+    if args.average is not None:  # each snapshot loaded once, shared by the panels' windows
+        windows = [centred_window(times, times[i], args.average) for i in idx]
+        loaded = {j: load_snapshot(snaps[j]) for j in sorted({j for w in windows for j in w})}
+        overs = [[loaded[j] for j in w] for w in windows]
     for w in plan.whats:
         out = plan.plots_dir / f"sheet_{w}.png"
         lay = render_contact_sheet(chosen, out, l0=l0, domain=domain, what=w, options=frame_options(args),

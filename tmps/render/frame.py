@@ -413,7 +413,8 @@ class FrameRenderer:
 
     def _splat_particles(self, canvas: np.ndarray, snapshot: Mapping[str, np.ndarray],
                          vrange: tuple[float, float], over=None) -> None:
-        """Draw dummies, walls, then fluid (coloured by pressure or speed) as discs of diameter l0 (times disc_scale)."""
+        """Draw dummies, walls, then fluid: discs of diameter l0 (times disc_scale) coloured by pressure, speed
+        or vorticity, or the smooth field (``field='smooth'``; over the snapshots ``over`` for a time mean)."""
         opt, view = self.options, self.layout.view
         kind = np.asarray(snapshot["kind"])
         cols, rows = view.to_pixel(snapshot["pos"])

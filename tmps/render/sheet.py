@@ -12,8 +12,8 @@ from PIL import Image
 from ..outputs.files import atomic_path
 from .data import FLUID, Domain
 from .decor import draw_colorbar, get_font
-from .frame import (FrameOptions, FrameRenderer, auto_size, auto_speed_max, colorbar_title, default_font_px, scaled_size,
-                    speed_of)
+from .frame import (FrameOptions, FrameRenderer, auto_size, auto_speed_max, colorbar_title, default_font_px,
+                    scaled_size, speed_of)
 from .raster import Rect
 
 #: The paper's Fig. 6 times (s).
