@@ -41,14 +41,14 @@ NAME = "u_tube"
 
 # -- Parameters ---------------------------------------------------------------
 PARAMETERS = {
-    # the paper's free surface and gradient (p = 0 on surface particles, p_hat = min), as in
-    # scenes/pipe_in_tank.py: with the default spp surface and sum gradient the column stops
-    # after half a swing with a level difference of about 5 mm and stays there (measured at
-    # the ci preset: 29.4 -> -9.7 -> -4.6 mm, no second crossing), because the sum gradient
-    # gives the particle lattice a shear stiffness of the order of the pressure (README, the
-    # method table); with these it swings at 1.016 times the textbook period
+    # the momentum-conserving model (spp surface, sum gradient) with the smooth weight 1 - r^2/re^2
+    # (the paper's eq. 1) in every stage: with the project's default weight re/r - 1 in the sum
+    # gradient the column stops after half a swing, 5 mm off level, at l0 = 2 and 1 mm alike (a
+    # yield stress of the order of 0.1 p); with these it swings at 0.999 times the textbook period
+    # at the ci preset and decays like the paper's model (1.85 against 1.87 1/s), and its still
+    # water is quieter than the paper model's (benchmarks/results/free_surface/FINDINGS_slow_flows.md)
     **common(t_end=1.5, l0=1.0e-3, snapshot_every=0.01, series_every=2.0e-3,
-             free_surface="dirichlet", gradient="pmin"),
+             free_surface="spp", gradient="sum", weight="paper", gradient_weight="paper"),
     "width": Param(0.012, "m", "channel width w (the left leg and the bottom section)", (0.002, 1.0)),
     "width_right": Param(0.0, "m", "width of the right leg; 0 = width (a U-tube); wider: communicating vessels",
                          (0.0, 1.0)),

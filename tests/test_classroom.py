@@ -40,7 +40,7 @@ def u_tube(scenes_dir):
 
 def test_u_tube_swings_at_the_rigid_column_period(u_tube):
     """T = 2 pi sqrt(L / 2g).  Measured at the ci preset (l0 = 2 mm, w = 16 mm, 0.8 s):
-    1.016 times it; the limit 8 % leaves room for what the rigid column leaves out (the
+    0.999 times it (the paper's model: 1.016); the limit 8 % leaves room for what the rigid column leaves out (the
     corners, the entry of the bottom section)."""
     scene, s = u_tube
     d = s["level_difference"]
@@ -50,9 +50,29 @@ def test_u_tube_swings_at_the_rigid_column_period(u_tube):
     assert abs(T / scene.predictions["u_tube_period_s"] - 1.0) < 0.08
 
 
+@pytest.fixture(scope="module")
+def u_tube_smooth_gradient(scenes_dir):
+    """The project's default model (spp, sum, re/r - 1) with only the gradient's own weight
+    changed to 1 - r^2/re^2 (``gradient_weight = paper``)."""
+    scene = load_scene(scenes_dir / "u_tube.py", preset="ci", overrides={"weight": "classic"})
+    return scene, run_series(scene)
+
+
+def test_u_tube_swings_with_the_sum_gradient_once_its_weight_is_smooth(u_tube_smooth_gradient):
+    """With re/r - 1 in the sum gradient the column stops after half a swing, 5 mm off level,
+    at l0 = 2 and 1 mm alike (benchmarks/results/free_surface/FINDINGS_slow_flows.md); with
+    the smooth weight it swings back: measured 1.032 times the rigid-column period at the ci
+    preset (1.037 at l0 = 1 mm).  Same 8 % limit as the paper's model above."""
+    scene, s = u_tube_smooth_gradient
+    d = s["level_difference"]
+    assert np.count_nonzero(np.sign(d[1:]) != np.sign(d[:-1])) >= 2
+    T = crossing_period(s["t"], d)
+    assert abs(T / scene.predictions["u_tube_period_s"] - 1.0) < 0.08
+
+
 def test_u_tube_swing_decays_but_keeps_most_of_its_amplitude_over_a_period(u_tube):
-    """Measured decay rate 1.8 1/s at the ci preset (the Stokes-layer estimate is 0.15 1/s:
-    the particle model damps harder); within one period (0.57 s) the amplitude falls by
+    """Measured decay rate 1.85 1/s at the ci preset (the paper's model: 1.87; the
+    Stokes-layer estimate is 0.15 1/s: the particle model damps harder); within one period (0.57 s) the amplitude falls by
     less than 2/3, so the test fails for an over-damped or a growing swing."""
     scene, s = u_tube
     g = decay_rate(s["t"], s["level_difference"])
@@ -68,7 +88,8 @@ def vessels(scenes_dir):
 
 def test_communicating_vessels_settle_at_the_level_that_conserves_the_volume(vessels):
     """A 16 mm and a 40 mm leg, released 30 mm apart.  Measured over the last 0.2 s of 2 s:
-    mean level 54.9 mm against the predicted 53.9 mm, legs within 3 mm of each other.  Limits:
+    mean level 53.5 mm against the predicted 53.9 mm, legs within 1.9 mm of each other
+    (the paper's model: 54.9 mm, 3 mm).  Limits:
     2.5 mm on the level (about 1.5 row pitches: the level is read to one row, and the swing
     has not fully died out) and 6 mm between the legs (a fifth of the initial difference)."""
     scene, s = vessels
