@@ -16,7 +16,7 @@ from u_tube import crossing_period, decay_rate  # noqa: E402
 
 
 def run_series(scene, every=2e-3):
-    """Step a scene to its end with the run's clock; the scene's observables every ``every`` s."""
+    """Step a scene to its end with the run's clock; the scene's observables and probes every ``every`` s."""
     solver = Solver(scene)
     solver.initialise()
     clock = Clock(scene)
@@ -24,7 +24,8 @@ def run_series(scene, every=2e-3):
     while clock.running():
         if clock.t >= next_t - 1e-12:
             host = solver.state.host()
-            rows.append({"t": clock.t, **scene.observables(host)})
+            values = scene.observables(host) if scene.observables is not None else {}
+            rows.append({"t": clock.t, **values, **{probe.name: probe(host) for probe in scene.probes}})
             next_t += every
         solver.step(clock.next_dt(solver.last.max_speed))
         clock.advance()
@@ -78,6 +79,21 @@ def test_u_tube_swing_decays_but_keeps_most_of_its_amplitude_over_a_period(u_tub
     g = decay_rate(s["t"], s["level_difference"])
     T = scene.predictions["u_tube_period_s"]
     assert 0.0 < g and np.exp(-g * T) > 1 / 3
+
+
+def test_slosh_surface_keeps_sloshing_at_the_first_linear_mode_period(scenes_dir):
+    """scenes/slosh.py (the README's worked example, l0 = 2 mm, 1 s, a 5 mm tilt):
+    omega^2 = g k tanh(k H).  Measured: 5 zero crossings, period 0.3870 s against 0.3882 s
+    (-0.3 %).  With re/r - 1 in the sum gradient the tilt freezes after 0.6 s (4 crossings,
+    then 0.2-0.8 mm off level; mean period -14 %), which fails both asserts.  Limit 5 %:
+    the U-tube's rigid-column period is met within 2 % at this spacing; the rest is room
+    for the level probes' reading of a surface only about 1.5 rows high."""
+    scene = load_scene(scenes_dir / "slosh.py")
+    s = run_series(scene, every=1e-3)
+    d = s["level_left"] - s["level_right"]
+    assert np.count_nonzero(np.sign(d[1:]) != np.sign(d[:-1])) >= 5
+    T = crossing_period(s["t"], d)
+    assert abs(T / scene.predictions["slosh_period_s"] - 1.0) < 0.05
 
 
 @pytest.fixture(scope="module")
