@@ -740,6 +740,7 @@ def test_default_frame_size_gives_a_particle_three_pixels_up_to_a_cap():
     (["--field", "foo"], "argument --field: invalid choice: 'foo'"),
     (["--average", "0.1"], "--average 0.1 needs --field smooth"),
     (["--scale", "0"], "argument --scale: expected a positive number"),
+    (["--scale", "100"], "px on a side; choose a smaller --scale or --size"),
 ])
 def test_bad_smooth_and_average_options_get_one_line_and_a_non_zero_exit(tmp_path, args, needle):
     import os

@@ -34,6 +34,8 @@ DEFAULT_HEIGHT = 600
 MIN_PARTICLE_PX = 3.0
 #: ... but not beyond this height (px): a frame's cost grows with its pixel count.
 MAX_DEFAULT_HEIGHT = 1200
+#: Largest frame side (px) any --size or --scale may ask for (a frame of 8192 x 8192 px is 200 MB in memory).
+MAX_FRAME_PX = 8192
 #: How fluid is drawn: one disc per particle, or the particles' values interpolated to pixels.
 FIELDS = ("particles", "smooth")
 
@@ -298,6 +300,9 @@ class FrameRenderer:
             size = default_size(self.domain, self.l0, what, self.options)
             if self.options.scale != 1.0:
                 size = auto_size(self.domain, scaled_size(size, self.options.scale)[1], what, self.options)
+        if max(size) > MAX_FRAME_PX:
+            raise ValueError(f"a frame of {size[0]}x{size[1]} px is larger than {MAX_FRAME_PX} px on a side; "
+                             "choose a smaller --scale or --size")
         self.layout = compute_layout(size, self.domain, what, self.options)
         cmap = {"pressure": self.options.pressure_cmap, "velocity": self.options.speed_cmap,
                 "vorticity": VORTICITY_CMAP}[what]
