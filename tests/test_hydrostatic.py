@@ -109,3 +109,29 @@ def test_staggered_lattice_is_quieter_than_square(staggered, square):
     stag, sq = interior_noise(*staggered[::2]), interior_noise(*square[::2])
     print(f"interior pressure noise: staggered {stag:.2f} Pa, square {sq:.2f} Pa")
     assert sq > stag
+
+
+def first_step_sinking(scenes_dir, **values):
+    """Mean downward speed after one step from rest, over the fluid deeper than 3 l0 below the
+    top row, as a fraction of g dt (free fall: 1)."""
+    from tmps.stepper import Solver
+    from tmps.timestep import Clock
+
+    scene = load_scene(scenes_dir / "hydrostatic.py", overrides={"l0": 2e-3, **values})
+    solver = Solver(scene)
+    solver.initialise()
+    dt = Clock(scene).next_dt(0.0)
+    solver.step(dt)
+    h = solver.state.host()
+    fluid = h["kind"] == geo.FLUID
+    y = h["pos"][fluid, 1]
+    deep = y < y.max() - 3 * scene.values["l0"]
+    return -h["vel"][fluid][deep, 1].mean() / (scene.values["g"] * dt)
+
+
+def test_neumann_walls_carry_the_whole_weight_in_the_first_step(scenes_dir):
+    """With the walls as unknowns (wall_pressure = solve) the first step's pressure carries about
+    half of gravity (measured: 0.49 g dt of sinking left); with the projection's Neumann
+    condition at the walls it carries it (measured -0.003, a slight rise; FINDINGS_slow_flows.md).
+    Limit 0.05: the band means at every depth and distance from the walls stay below 0.015."""
+    assert abs(first_step_sinking(scenes_dir, wall_pressure="neumann")) < 0.05

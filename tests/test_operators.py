@@ -83,5 +83,5 @@ def test_divergence_of_linear_velocity_is_exact(lattice):
     s, nl, k = solver.state, solver.nl, solver.const
     s.vel.from_numpy(np.stack([3 * pos[:, 0], -pos[:, 1]], axis=1))
     pressure.velocity_divergence(s.pos, s.vel, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk,
-                                 2.0 / k.n0_grad, s.div)
+                                 2.0 / k.n0_grad, pressure.WALL_PRESSURES["solve"], s.div)
     np.testing.assert_allclose(s.div.to_numpy()[inner], 2.0, rtol=1e-9)

@@ -146,6 +146,10 @@ COMMON: dict[str, Param] = {
                           "(Tsuruta, Khayyer and Gotoh 2015): every fluid particle is an unknown and one with "
                           "n < n0 at re_lap gets a virtual p = 0 neighbour of weight n0 - n",
                           choices=("dirichlet", "spp")),
+    "wall_pressure": Param("solve", "", "wall pressure: solve = pressure-wall particles are unknowns (textbook MPS); "
+                           "neumann = walls enter the fluid rows through the projection's Neumann condition and "
+                           "take their pressure from the fluid (Adami et al. 2012; needs free_surface = spp)",
+                           choices=("solve", "neumann")),
     "gradient": Param("sum", "", "pressure gradient pair term: pmin = p_j - p_hat_i (Koshizuka and Oka 1996, "
                       "the paper's eq. 4); sum = p_i + p_j (antisymmetric: conserves momentum)",
                       choices=("pmin", "sum")),
@@ -291,10 +295,11 @@ class PressureEquation:
     clamp_negative: bool
     free_surface: str  # dirichlet or spp
     gradient: str  # pmin or sum
+    wall_pressure: str = "solve"  # solve or neumann
 
     FROM = {"source": "source", "mixed_gamma": "mixed_gamma", "relax": "relax",
             "compressibility": "compressibility", "clamp_negative": "clamp_negative",
-            "free_surface": "free_surface", "gradient": "gradient"}
+            "free_surface": "free_surface", "gradient": "gradient", "wall_pressure": "wall_pressure"}
 
 
 @dataclass(frozen=True)

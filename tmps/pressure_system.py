@@ -64,8 +64,9 @@ class PressureSystem:
     """
 
     def __init__(self, count: int, nl, const: Constants, weight: int, equation: PressureEquation,
-                 solver: LinearSolver):
+                 solver: LinearSolver, gravity: tuple[float, float] = (0.0, 0.0)):
         self.const, self.wk, self.equation, self.settings = const, weight, equation, solver
+        self.rho_g = ti.math.vec2(const.rho * gravity[0], const.rho * gravity[1])  # Pa/m
         self.nl = nl
         self.b = ti.field(ti.f64, count)  # Pa/m^2
         self.diag = ti.field(ti.f64, count)  # 1/m^2
@@ -78,6 +79,10 @@ class PressureSystem:
         self.ssor_xh, self.ssor_t = ti.field(ti.f64, count), ti.field(ti.f64, count)
         self.info = ti.field(ti.f64, 4)  # iterations, residual, ||b||, initial residual
         self.fs = pressure.FREE_SURFACES[equation.free_surface]
+        self.wall = pressure.WALL_PRESSURES[equation.wall_pressure]
+        # wall_pressure = neumann: each fluid particle's wall normal, and the step's dt (s)
+        self.normal = ti.Vector.field(2, ti.f64, count) if equation.wall_pressure == "neumann" else None
+        self._dt = 0.0
         # weight of each particle's space potential particle (free_surface = spp only)
         self.spp_w = ti.field(ti.f64, count) if equation.free_surface == "spp" else self.b
         self.path = solver_path(solver.cg_path)
@@ -96,10 +101,13 @@ class PressureSystem:
     def source(self, s: ParticleState, dt: float) -> None:
         """b from the number density n* and, for the mixed source, the velocity divergence at u*."""
         c, nl = self.const, self.nl
+        self._dt = dt
         if c.source == "mixed":
-            pressure.velocity_divergence(s.pos, s.vel, s.kind, nl.start, nl.nbr, c.r_grad, self.wk, c.c_div, s.div)
+            pressure.velocity_divergence(s.pos, s.vel, s.kind, nl.start, nl.nbr, c.r_grad, self.wk, c.c_div,
+                                         self.wall, s.div)
         coef_pnd, coef_div = c.source_coefficients(dt)
-        pressure.source_term(s.kind, s.surface, s.pnd, s.div, c.n0_pnd, coef_pnd, coef_div, self.fs, self.b)
+        pressure.source_term(s.kind, s.surface, s.pnd, s.div, c.n0_pnd, coef_pnd, coef_div, self.fs, self.wall,
+                             self.b)
 
     # 5b
     def assemble(self, s: ParticleState, dt: float) -> None:
@@ -108,13 +116,23 @@ class PressureSystem:
         if self.a_capacity != nl.capacity:  # the neighbour list grew
             self._alloc_matrix()
         pressure.fill_matrix(s.pos, s.kind, s.surface, nl.start, nl.nbr, c.r_lap, self.wk, c.c_lap,
-                             c.diagonal_extra(dt), self.fs, c.n0_lap, self.spp_w, self.a_lo, self.a_len, self.a_col,
-                             self.a_val, self.diag)
+                             c.diagonal_extra(dt), self.fs, self.wall, c.n0_lap, self.spp_w, self.a_lo, self.a_len,
+                             self.a_col, self.a_val, self.diag)
+        if self.normal is not None:  # wall_pressure = neumann: the walls' condition, into b
+            pressure.wall_neumann_rhs(s.pos, s.vel, s.kind, nl.start, nl.nbr, c.r_lap, self.wk, c.c_lap,
+                                      c.rho / dt, self.rho_g, self.normal, self.b)
+
+    def _wall_pressure(self, s: ParticleState) -> None:
+        """wall_pressure = neumann: the walls' pressure from the fluid's, for the gradient."""
+        if self.normal is not None:
+            c, nl = self.const, self.nl
+            pressure.wall_pressure_from_fluid(s.pos, s.vel, s.kind, nl.start, nl.nbr, c.r_grad, self.wk,
+                                              c.rho / self._dt, self.rho_g, self.normal, s.p)
 
     # 5c
     def apply_dirichlet(self, s: ParticleState) -> None:
         """Zero the warm start outside the unknowns (p = 0 on the free surface)."""
-        pressure.mask_unknowns(s.kind, s.surface, self.fs, self.p_solve)
+        pressure.mask_unknowns(s.kind, s.surface, self.fs, self.wall, self.p_solve)
 
     # 5d
     def solve(self, s: ParticleState) -> SolveInfo:
@@ -126,6 +144,7 @@ class PressureSystem:
                                            self.p_solve, self.cg_r, self.cg_z, self.cg_d, self.cg_q,
                                            self.cg_partial, self.cg_scalars, st.cg_tol, st.cg_max_iter)
             pressure.store_pressure(self.p_solve, s.kind, int(self.equation.clamp_negative), s.p)
+            self._wall_pressure(s)
             return SolveInfo(iterations=info[0], residual=info[1], b_norm=info[2], initial_residual=info[3])
         if st.precond == "ssor":
             linsolve.pcg_ssor(*A, self.b, self.p_solve, self.ssor_xh, self.cg_r, self.cg_z, self.cg_d, self.cg_q,
@@ -134,6 +153,7 @@ class PressureSystem:
             linsolve.pcg_jacobi(nl.start, self.a_len, self.a_col, self.a_val, self.diag, self.b, self.p_solve,
                                 self.cg_r, self.cg_z, self.cg_d, self.cg_q, st.cg_tol, st.cg_max_iter, self.info)
         pressure.store_pressure(self.p_solve, s.kind, int(self.equation.clamp_negative), s.p)
+        self._wall_pressure(s)
         it, res, b_norm, res0 = self.info.to_numpy()
         return SolveInfo(iterations=int(it), residual=float(res), b_norm=float(b_norm),
                          initial_residual=float(res0))

@@ -133,6 +133,10 @@ def check_scene(scene: Scene) -> None:
     if scene.physics.sigma > 0 and not 0.0 < num.radii.re_st <= num.re_max:
         raise ParameterError(f"parameter 're_st' = {num.radii.re_st}: must be in (0, re_max = {num.re_max:g}] l0, "
                              "the largest interaction radius (the neighbour list covers no more)")
+    pe = num.pressure
+    if pe.wall_pressure == "neumann" and pe.free_surface != "spp":
+        raise ParameterError(f"parameter 'wall_pressure' = 'neumann' needs free_surface = 'spp', got "
+                             f"'{pe.free_surface}' (with the Dirichlet surface the pipe blows up at step 3)")
     counts = scene.particles.counts()
     if counts["fluid"] == 0:
         raise GeometryError("the scene has no fluid particles (check the fluid region and l0)")

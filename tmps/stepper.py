@@ -79,7 +79,8 @@ class Solver:
         self.nl = neighbours.NeighbourList(
             self.state.count, c.r_list, c.skin,
             origin=(d.x0 - pad, d.y0 - pad), extent=(d.x1 - d.x0 + 2 * pad, d.y1 - d.y0 + 2 * pad))
-        self.pressure = PressureSystem(self.state.count, self.nl, c, self.wk, self.num.pressure, self.num.solver)
+        self.pressure = PressureSystem(self.state.count, self.nl, c, self.wk, self.num.pressure, self.num.solver,
+                                       self.phys.gravity)
         self.surface_tension = None  # stage 2a exists only where the scene has surface tension
         if self.phys.sigma > 0:
             from .surface_tension import SurfaceTension

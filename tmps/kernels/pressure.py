@@ -28,6 +28,23 @@ c = 2d/(lambda n0).  The free surface (``free_surface``):
                source uses max(n*_i, n0) (the virtual particle fills the
                missing density, so a surface particle is not sucked in).
 
+The walls (``wall_pressure``):
+
+    solve      pressure-wall particles are unknowns of the equation (Koshizuka's
+               textbook MPS); the first step of a tank at rest carries only about
+               half of gravity (benchmarks/results/free_surface/FINDINGS_slow_flows.md).
+    neumann    walls are not unknowns.  In a fluid row a wall neighbour j carries
+               p_j = p_i + G_i . x_ij, G_i = (rho/dt)(u*_i . n_i) n_i + rho (g - (g . n_i) n_i),
+               the projection's Neumann condition dp/dn = (rho/dt) u* . n along the
+               wall normal n_i (from i's wall and dummy neighbours) and hydrostatic
+               along the wall, so its term c w (p_i - p_j) = -c w G_i . x_ij is a
+               constant moved to b (``wall_neumann_rhs``); a fluid particle's
+               divergence sees a wall neighbour moving with it (the wall enters
+               through the condition, not the source); after the solve each wall
+               particle takes p_w = sum_f w (p_f + G_f . x_fw) / sum_f w over the fluid
+               within re_grad (``wall_pressure_from_fluid``; Adami, Hu and Adams 2012,
+               J. Comput. Phys. 231, 7057, eq. 27, with the projection's normal term).
+
 Dummy particles take no part
 (Koshizuka's textbook MPS).  gamma is the source relaxation (``relax``,
 textbook 0.2, for the pnd source; ``mixed_gamma`` for the mixed one) and alpha the artificial compressibility (``compressibility``,
@@ -47,12 +64,16 @@ from ..kinds import DUMMY, FLUID, WALL
 
 
 FREE_SURFACES = {"dirichlet": 0, "spp": 1}
+WALL_PRESSURES = {"solve": 0, "neumann": 1}
 
 
 @ti.func
-def is_unknown(kind, surface, i, fs: ti.template()):
-    """Fluid and pressure-wall particles; with the Dirichlet surface, not those judged at it."""
-    out = kind[i] == FLUID or kind[i] == WALL
+def is_unknown(kind, surface, i, fs: ti.template(), wall: ti.template()):
+    """Fluid and pressure-wall particles (fluid only with wall = neumann); with the Dirichlet
+    surface, not those judged at it."""
+    out = kind[i] == FLUID
+    if ti.static(wall == WALL_PRESSURES["solve"]):
+        out = out or kind[i] == WALL
     if ti.static(fs == FREE_SURFACES["dirichlet"]):
         out = out and surface[i] == 0
     return out
@@ -60,11 +81,13 @@ def is_unknown(kind, surface, i, fs: ti.template()):
 
 @ti.kernel
 def velocity_divergence(pos: ti.template(), vel: ti.template(), kind: ti.template(), start: ti.template(),
-                        nbr: ti.template(), re: float, wk: ti.template(), c_div: float, div: ti.template()):
+                        nbr: ti.template(), re: float, wk: ti.template(), c_div: float, wall: ti.template(),
+                        div: ti.template()):
     """<div u>_i = (d/n0) sum_j (u_j - u_i) . x_ij w_ij / r_ij^2 over all neighbours (1/s).
 
     c_div = d/n0 at re.  The MPS divergence (Koshizuka and Oka 1996), used by
-    the mixed source term."""
+    the mixed source term.  wall = WALL_PRESSURES[name]: with neumann a fluid particle's wall
+    and dummy neighbours count as moving with it (module docstring)."""
     for i in pos:
         s = 0.0
         if kind[i] == FLUID or kind[i] == WALL:
@@ -73,13 +96,17 @@ def velocity_divergence(pos: ti.template(), vel: ti.template(), kind: ti.templat
                 x_ij = pos[j] - pos[i]
                 r2 = x_ij.dot(x_ij)
                 if r2 > 0.0:
-                    s += (vel[j] - vel[i]).dot(x_ij) * w(ti.sqrt(r2), re, wk) / r2
+                    u_j = vel[j]
+                    if ti.static(wall == WALL_PRESSURES["neumann"]):
+                        if kind[i] == FLUID and kind[j] != FLUID:
+                            u_j = vel[i]
+                    s += (u_j - vel[i]).dot(x_ij) * w(ti.sqrt(r2), re, wk) / r2
         div[i] = c_div * s
 
 
 @ti.kernel
 def source_term(kind: ti.template(), surface: ti.template(), nd: ti.template(), div: ti.template(), n0: float,
-                coef_pnd: ti.f64, coef_div: ti.f64, fs: ti.template(), b: ti.template()):
+                coef_pnd: ti.f64, coef_div: ti.f64, fs: ti.template(), wall: ti.template(), b: ti.template()):
     """b_i = coef_pnd (n*_i - n0)/n0 - coef_div <div u*>_i  (Pa/m^2); with the spp
     surface, n*_i is replaced by max(n*_i, n0) (fs = FREE_SURFACES[name]).
 
@@ -88,7 +115,7 @@ def source_term(kind: ti.template(), surface: ti.template(), nd: ti.template(), 
     coef_pnd = gamma rho/dt^2, coef_div = (1 - gamma) rho/dt."""
     for i in b:
         v = 0.0
-        if is_unknown(kind, surface, i, fs):
+        if is_unknown(kind, surface, i, fs, wall):
             n = ti.cast(nd[i], ti.f64)
             if ti.static(fs == FREE_SURFACES["spp"]):
                 n = ti.max(n, n0)
@@ -99,8 +126,8 @@ def source_term(kind: ti.template(), surface: ti.template(), nd: ti.template(), 
 @ti.kernel
 def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(), start: ti.template(),
                 nbr: ti.template(), re: float, wk: ti.template(), c_lap: ti.f64, diag_extra: ti.f64,
-                fs: ti.template(), n0: float, spp_w: ti.template(), a_lo: ti.template(), a_len: ti.template(),
-                a_col: ti.template(), a_val: ti.template(), diag: ti.template()):
+                fs: ti.template(), wall: ti.template(), n0: float, spp_w: ti.template(), a_lo: ti.template(),
+                a_len: ti.template(), a_col: ti.template(), a_val: ti.template(), diag: ti.template()):
     """The off-diagonals of A and its diagonal ``diag``.
 
     Row i's off-diagonals sit in the slots of its neighbour list: the a_lo[i]
@@ -119,7 +146,7 @@ def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(),
     for i in pos:
         lo = start[i]  # next lower slot, filled upward
         hi = start[i + 1]  # one past the next upper slot, filled downward
-        if is_unknown(kind, surface, i, fs):
+        if is_unknown(kind, surface, i, fs, wall):
             d = diag_extra
             n_all = 0.0
             for k in range(start[i], start[i + 1]):
@@ -133,9 +160,12 @@ def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(),
                     if ti.static(fs == FREE_SURFACES["spp"]):
                         n_all += w_ij
                     a_ij = c_lap * ti.cast(w_ij, ti.f64)
-                    if r_ij < re:
+                    mirrored = False  # a wall neighbour under wall = neumann: a constant, in b
+                    if ti.static(wall == WALL_PRESSURES["neumann"]):
+                        mirrored = kind[j] == WALL
+                    if r_ij < re and not mirrored:
                         d += a_ij
-                        if is_unknown(kind, surface, j, fs):
+                        if is_unknown(kind, surface, j, fs, wall):
                             if j < i:
                                 a_col[lo] = j
                                 a_val[lo] = -a_ij
@@ -163,10 +193,68 @@ def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(),
 
 
 @ti.kernel
-def mask_unknowns(kind: ti.template(), surface: ti.template(), fs: ti.template(), x: ti.template()):
-    """x_i = 0 where i is not an unknown (Dirichlet p = 0, dummies, deactivated particles)."""
+def wall_neumann_rhs(pos: ti.template(), vel: ti.template(), kind: ti.template(), start: ti.template(),
+                     nbr: ti.template(), re: float, wk: ti.template(), c_lap: ti.f64, rho_dt: float,
+                     rho_g: ti.math.vec2, normal: ti.template(), b: ti.template()):
+    """wall = neumann, fluid rows: normal_i = the unit vector toward i's wall and dummy
+    neighbours (sum of x_ij w / r), G_i = (rho/dt)(u*_i . n) n + rho (g - (g . n) n), and
+    b_i += sum over wall neighbours j of c w_ij G_i . x_ij (module docstring)."""
+    for i in pos:
+        nv = ti.Vector([0.0, 0.0])
+        if kind[i] == FLUID:
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if kind[j] == WALL or kind[j] == DUMMY:
+                    x_ij = pos[j] - pos[i]
+                    r_ij = x_ij.norm()
+                    if r_ij < re and r_ij > 0.0:
+                        nv += x_ij * w(r_ij, re, wk) / r_ij
+            if nv.norm() > 0.0:
+                nv = nv / nv.norm()
+                gp = rho_dt * vel[i].dot(nv) * nv + (rho_g - rho_g.dot(nv) * nv)
+                e = ti.cast(0.0, ti.f64)
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    if kind[j] == WALL:
+                        x_ij = pos[j] - pos[i]
+                        r_ij = x_ij.norm()
+                        if r_ij < re:
+                            e += c_lap * ti.cast(w(r_ij, re, wk), ti.f64) * ti.cast(gp.dot(x_ij), ti.f64)
+                b[i] += e
+        normal[i] = nv
+
+
+@ti.kernel
+def wall_pressure_from_fluid(pos: ti.template(), vel: ti.template(), kind: ti.template(), start: ti.template(),
+                             nbr: ti.template(), re: float, wk: ti.template(), rho_dt: float, rho_g: ti.math.vec2,
+                             normal: ti.template(), p: ti.template()):
+    """wall = neumann, after the solve: p_w = sum_f w (p_f + G_f . x_fw) / sum_f w over the fluid
+    within re (G_f as in ``wall_neumann_rhs``); 0 with no fluid near (Adami, Hu and Adams 2012)."""
+    for i in pos:
+        if kind[i] == WALL:
+            sw = 0.0
+            sp = 0.0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if kind[j] == FLUID:
+                    x_ji = pos[i] - pos[j]
+                    r = x_ji.norm()
+                    if r < re:
+                        ww = w(r, re, wk)
+                        nv = normal[j]
+                        gp = rho_dt * vel[j].dot(nv) * nv + (rho_g - rho_g.dot(nv) * nv)
+                        sw += ww
+                        sp += ww * (p[j] + gp.dot(x_ji))
+            p[i] = sp / sw if sw > 0.0 else 0.0
+
+
+@ti.kernel
+def mask_unknowns(kind: ti.template(), surface: ti.template(), fs: ti.template(), wall: ti.template(),
+                  x: ti.template()):
+    """x_i = 0 where i is not an unknown (Dirichlet p = 0, dummies, deactivated particles; walls
+    with wall = neumann)."""
     for i in x:
-        if not is_unknown(kind, surface, i, fs):
+        if not is_unknown(kind, surface, i, fs, wall):
             x[i] = 0.0
 
 
