@@ -192,6 +192,13 @@ def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(),
         a_len[i] = n_lo + n_up
 
 
+@ti.func
+def wall_gradient(u, n, rho_dt, rho_g):
+    """G = (rho/dt)(u* . n) n + rho (g - (g . n) n) (Pa/m): the pressure gradient a wall imposes on
+    a fluid particle with predicted velocity u and wall normal n (module docstring, wall = neumann)."""
+    return rho_dt * u.dot(n) * n + (rho_g - rho_g.dot(n) * n)
+
+
 @ti.kernel
 def wall_neumann_rhs(pos: ti.template(), vel: ti.template(), kind: ti.template(), start: ti.template(),
                      nbr: ti.template(), re: float, wk: ti.template(), c_lap: ti.f64, rho_dt: float,
@@ -211,7 +218,7 @@ def wall_neumann_rhs(pos: ti.template(), vel: ti.template(), kind: ti.template()
                         nv += x_ij * w(r_ij, re, wk) / r_ij
             if nv.norm() > 0.0:
                 nv = nv / nv.norm()
-                gp = rho_dt * vel[i].dot(nv) * nv + (rho_g - rho_g.dot(nv) * nv)
+                gp = wall_gradient(vel[i], nv, rho_dt, rho_g)
                 e = ti.cast(0.0, ti.f64)
                 for k in range(start[i], start[i + 1]):
                     j = nbr[k]
@@ -241,10 +248,8 @@ def wall_pressure_from_fluid(pos: ti.template(), vel: ti.template(), kind: ti.te
                     r = x_ji.norm()
                     if r < re:
                         ww = w(r, re, wk)
-                        nv = normal[j]
-                        gp = rho_dt * vel[j].dot(nv) * nv + (rho_g - rho_g.dot(nv) * nv)
                         sw += ww
-                        sp += ww * (p[j] + gp.dot(x_ji))
+                        sp += ww * (p[j] + wall_gradient(vel[j], normal[j], rho_dt, rho_g).dot(x_ji))
             p[i] = sp / sw if sw > 0.0 else 0.0
 
 
