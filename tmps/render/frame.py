@@ -309,7 +309,8 @@ class FrameRenderer:
         self.lut = colormap_lut(cmap)
         self.window = float(self.options.window or default_window(self.domain))
         self._static: dict[tuple[float, float, float], np.ndarray] = {}
-        self._vort = None  # (the snapshot's pos, omega, PivField) of the last vorticity frame
+        self._vort = None  # (the snapshot's pos, omega, PivField) of the last snapshot
+        self._mean = None  # (the snapshots' pos arrays, omega, mean PivField) of the last time mean
         self._pixels: dict[int, tuple] = {}  # id(pos) -> (pos, pixel values, mask): smooth samples, newest last
 
     @property
@@ -349,17 +350,19 @@ class FrameRenderer:
         the count-weighted mean PIV field (``piv.mean_field``)."""
         if len(snapshots) == 1:
             return self.vorticity_grid(snapshots[0])
-        fields = [piv_from_snapshot(s, self.domain, self.window) for s in snapshots]
-        grids = np.stack([vorticity(f) for f in fields])
-        n = np.isfinite(grids).sum(axis=0)
-        omega = np.where(n > 0, np.nansum(grids, axis=0) / np.maximum(n, 1), np.nan)
-        return omega, mean_field(fields)
+        key = [s["pos"] for s in snapshots]  # the last mean is kept: range, fluid and streamlines share it
+        if self._mean is None or len(self._mean[0]) != len(key) or any(a is not b for a, b in zip(self._mean[0], key)):
+            fields = [piv_from_snapshot(s, self.domain, self.window) for s in snapshots]
+            grids = np.stack([vorticity(f) for f in fields])
+            n = np.isfinite(grids).sum(axis=0)
+            omega = np.where(n > 0, np.nansum(grids, axis=0) / np.maximum(n, 1), np.nan)
+            self._mean = (key, omega, mean_field(fields))
+        return self._mean[1], self._mean[2]
 
     def piv_field(self, snapshot: Mapping[str, np.ndarray], over=None) -> PivField:
-        """The PIV field of ``snapshot``, or the mean field over the snapshots ``over``."""
-        if over and len(over) > 1:
-            return mean_field([piv_from_snapshot(s, self.domain, self.window) for s in over])
-        return piv_from_snapshot(snapshot, self.domain, self.window)
+        """The PIV field of ``snapshot``, or the mean field over the snapshots ``over`` (both kept
+        by ``mean_vorticity``, so arrows, streamlines and vorticity bin the particles once)."""
+        return self.mean_vorticity(over if over and len(over) > 1 else [snapshot])[1]
 
     def _window_of(self, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, int, int]:
         """(iy, ix, ny, nx): the PIV window of each point (m) on this renderer's grid."""
@@ -603,8 +606,7 @@ class FrameRenderer:
         self._splat_particles(canvas, snapshot, vrange, over)
         im = Image.fromarray(canvas)
         if self.options.streamlines and self.what in ("velocity", "vorticity"):
-            self._draw_streamlines(im, self.mean_vorticity(over)[1] if over and len(over) > 1
-                                   else self.piv_field(snapshot))
+            self._draw_streamlines(im, self.piv_field(snapshot, over))
         if self.what == "velocity" and "arrows" in self.options.layers:
             self._draw_arrows(im, snapshot, ref, over)
         font = get_font(self.layout.font_px)

@@ -55,15 +55,14 @@ def render_contact_sheet(snapshots: Sequence[Mapping[str, np.ndarray]], out_path
     options = options or FrameOptions()
     if what == "velocity" and options.speed_range is None:
         options = replace(options, speed_range=common_speed_range(snapshots))
+    overs = list(overs) if overs is not None else [None] * len(snapshots)
     if what == "vorticity" and options.vorticity_range is None:  # one range for every panel and the bar
         probe = FrameRenderer(domain, l0, what, replace(options, size=(64, 64)))
-        options = replace(options, vorticity_range=max(
-            probe.value_range(s, o)[1] for s, o in zip(snapshots, overs or [None] * len(snapshots))))
+        options = replace(options, vorticity_range=max(probe.value_range(s, o)[1] for s, o in zip(snapshots, overs)))
     show_bar = "colorbar" in options.layers
     panel_opts = options.without("colorbar")
     panel_size = scaled_size(options.size or auto_size(domain, panel_height, what, panel_opts), options.scale)
     renderer = FrameRenderer(domain, l0, what, replace(panel_opts, size=panel_size, scale=1.0))
-    overs = list(overs) if overs is not None else [None] * len(snapshots)
     ncols = int(ncols or min(len(snapshots), 6))
     nrows = -(-len(snapshots) // ncols)
     pw, ph = panel_size
