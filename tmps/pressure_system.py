@@ -80,9 +80,8 @@ class PressureSystem:
         self.info = ti.field(ti.f64, 4)  # iterations, residual, ||b||, initial residual
         self.fs = pressure.FREE_SURFACES[equation.free_surface]
         self.wall = pressure.WALL_PRESSURES[equation.wall_pressure]
-        # wall_pressure = neumann: each fluid particle's wall normal, and the step's dt (s)
-        self.normal = ti.Vector.field(2, ti.f64, count) if equation.wall_pressure == "neumann" else None
-        self._dt = 0.0
+        # wall_pressure = neumann: the pressure gradient the walls impose on each fluid particle (Pa/m)
+        self.grad_w = ti.Vector.field(2, ti.f64, count) if equation.wall_pressure == "neumann" else None
         # weight of each particle's space potential particle (free_surface = spp only)
         self.spp_w = ti.field(ti.f64, count) if equation.free_surface == "spp" else self.b
         self.path = solver_path(solver.cg_path)
@@ -101,7 +100,6 @@ class PressureSystem:
     def source(self, s: ParticleState, dt: float) -> None:
         """b from the number density n* and, for the mixed source, the velocity divergence at u*."""
         c, nl = self.const, self.nl
-        self._dt = dt
         if c.source == "mixed":
             pressure.velocity_divergence(s.pos, s.vel, s.kind, nl.start, nl.nbr, c.r_grad, self.wk, c.c_div,
                                          self.wall, s.div)
@@ -118,16 +116,17 @@ class PressureSystem:
         pressure.fill_matrix(s.pos, s.kind, s.surface, nl.start, nl.nbr, c.r_lap, self.wk, c.c_lap,
                              c.diagonal_extra(dt), self.fs, self.wall, c.n0_lap, self.spp_w, self.a_lo, self.a_len,
                              self.a_col, self.a_val, self.diag)
-        if self.normal is not None:  # wall_pressure = neumann: the walls' condition, into b
+        if self.grad_w is not None:  # wall_pressure = neumann: the walls' condition, into b
             pressure.wall_neumann_rhs(s.pos, s.vel, s.kind, nl.start, nl.nbr, c.r_lap, self.wk, c.c_lap,
-                                      c.rho / dt, self.rho_g, self.normal, self.b)
+                                      c.rho / dt, self.rho_g, self.grad_w, self.b)
 
-    def _wall_pressure(self, s: ParticleState) -> None:
-        """wall_pressure = neumann: the walls' pressure from the fluid's, for the gradient."""
-        if self.normal is not None:
-            c, nl = self.const, self.nl
-            pressure.wall_pressure_from_fluid(s.pos, s.vel, s.kind, nl.start, nl.nbr, c.r_grad, self.wk,
-                                              c.rho / self._dt, self.rho_g, self.normal, s.p)
+    def _store_pressure(self, s: ParticleState) -> None:
+        """p = the solution (negative values clamped if asked); with wall_pressure = neumann
+        the walls then take theirs from the fluid, for the gradient."""
+        pressure.store_pressure(self.p_solve, s.kind, int(self.equation.clamp_negative), s.p)
+        if self.grad_w is not None:
+            pressure.wall_pressure_from_fluid(s.pos, s.kind, self.nl.start, self.nl.nbr, self.const.r_grad, self.wk,
+                                              self.grad_w, s.p)
 
     # 5c
     def apply_dirichlet(self, s: ParticleState) -> None:
@@ -143,8 +142,7 @@ class PressureSystem:
             info = linsolve_parallel.solve((nl.start, self.a_len, self.a_col, self.a_val, self.diag), self.b,
                                            self.p_solve, self.cg_r, self.cg_z, self.cg_d, self.cg_q,
                                            self.cg_partial, self.cg_scalars, st.cg_tol, st.cg_max_iter)
-            pressure.store_pressure(self.p_solve, s.kind, int(self.equation.clamp_negative), s.p)
-            self._wall_pressure(s)
+            self._store_pressure(s)
             return SolveInfo(iterations=info[0], residual=info[1], b_norm=info[2], initial_residual=info[3])
         if st.precond == "ssor":
             linsolve.pcg_ssor(*A, self.b, self.p_solve, self.ssor_xh, self.cg_r, self.cg_z, self.cg_d, self.cg_q,
@@ -152,8 +150,7 @@ class PressureSystem:
         else:
             linsolve.pcg_jacobi(nl.start, self.a_len, self.a_col, self.a_val, self.diag, self.b, self.p_solve,
                                 self.cg_r, self.cg_z, self.cg_d, self.cg_q, st.cg_tol, st.cg_max_iter, self.info)
-        pressure.store_pressure(self.p_solve, s.kind, int(self.equation.clamp_negative), s.p)
-        self._wall_pressure(s)
+        self._store_pressure(s)
         it, res, b_norm, res0 = self.info.to_numpy()
         return SolveInfo(iterations=int(it), residual=float(res), b_norm=float(b_norm),
                          initial_residual=float(res0))

@@ -202,12 +202,14 @@ def wall_gradient(u, n, rho_dt, rho_g):
 @ti.kernel
 def wall_neumann_rhs(pos: ti.template(), vel: ti.template(), kind: ti.template(), start: ti.template(),
                      nbr: ti.template(), re: float, wk: ti.template(), c_lap: ti.f64, rho_dt: float,
-                     rho_g: ti.math.vec2, normal: ti.template(), b: ti.template()):
-    """wall = neumann, fluid rows: normal_i = the unit vector toward i's wall and dummy
-    neighbours (sum of x_ij w / r), G_i = (rho/dt)(u*_i . n) n + rho (g - (g . n) n), and
-    b_i += sum over wall neighbours j of c w_ij G_i . x_ij (module docstring)."""
+                     rho_g: ti.math.vec2, grad_w: ti.template(), b: ti.template()):
+    """wall = neumann, fluid rows: n = the unit vector toward i's wall and dummy neighbours
+    (sum of x_ij w / r; 0 without any), grad_w_i = G_i = ``wall_gradient`` (kept for
+    ``wall_pressure_from_fluid``), and b_i += sum over wall neighbours j of c w_ij G_i . x_ij
+    (module docstring)."""
     for i in pos:
         nv = ti.Vector([0.0, 0.0])
+        gp = ti.Vector([0.0, 0.0])
         if kind[i] == FLUID:
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
@@ -216,9 +218,11 @@ def wall_neumann_rhs(pos: ti.template(), vel: ti.template(), kind: ti.template()
                     r_ij = x_ij.norm()
                     if r_ij < re and r_ij > 0.0:
                         nv += x_ij * w(r_ij, re, wk) / r_ij
-            if nv.norm() > 0.0:
+            beside_wall = nv.norm() > 0.0
+            if beside_wall:
                 nv = nv / nv.norm()
-                gp = wall_gradient(vel[i], nv, rho_dt, rho_g)
+            gp = wall_gradient(vel[i], nv, rho_dt, rho_g)
+            if beside_wall:
                 e = ti.cast(0.0, ti.f64)
                 for k in range(start[i], start[i + 1]):
                     j = nbr[k]
@@ -228,15 +232,15 @@ def wall_neumann_rhs(pos: ti.template(), vel: ti.template(), kind: ti.template()
                         if r_ij < re:
                             e += c_lap * ti.cast(w(r_ij, re, wk), ti.f64) * ti.cast(gp.dot(x_ij), ti.f64)
                 b[i] += e
-        normal[i] = nv
+        grad_w[i] = gp
 
 
 @ti.kernel
-def wall_pressure_from_fluid(pos: ti.template(), vel: ti.template(), kind: ti.template(), start: ti.template(),
-                             nbr: ti.template(), re: float, wk: ti.template(), rho_dt: float, rho_g: ti.math.vec2,
-                             normal: ti.template(), p: ti.template()):
+def wall_pressure_from_fluid(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(),
+                             re: float, wk: ti.template(), grad_w: ti.template(), p: ti.template()):
     """wall = neumann, after the solve: p_w = sum_f w (p_f + G_f . x_fw) / sum_f w over the fluid
-    within re (G_f as in ``wall_neumann_rhs``); 0 with no fluid near (Adami, Hu and Adams 2012)."""
+    within re (G_f = grad_w, from ``wall_neumann_rhs``); 0 with no fluid near (Adami, Hu and
+    Adams 2012)."""
     for i in pos:
         if kind[i] == WALL:
             sw = 0.0
@@ -249,7 +253,7 @@ def wall_pressure_from_fluid(pos: ti.template(), vel: ti.template(), kind: ti.te
                     if r < re:
                         ww = w(r, re, wk)
                         sw += ww
-                        sp += ww * (p[j] + wall_gradient(vel[j], normal[j], rho_dt, rho_g).dot(x_ji))
+                        sp += ww * (p[j] + grad_w[j].dot(x_ji))
             p[i] = sp / sw if sw > 0.0 else 0.0
 
 
