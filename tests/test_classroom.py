@@ -41,8 +41,8 @@ def u_tube(scenes_dir):
 
 def test_u_tube_swings_at_the_rigid_column_period(u_tube):
     """T = 2 pi sqrt(L / 2g).  Measured at the ci preset (l0 = 2 mm, w = 16 mm, 0.8 s):
-    0.999 times it (the paper's model: 1.016); the limit 8 % leaves room for what the rigid column leaves out (the
-    corners, the entry of the bottom section)."""
+    0.999 times it (the paper's model: 1.016); the limit 8 % leaves room for what the rigid
+    column leaves out (the corners, the entry of the bottom section)."""
     scene, s = u_tube
     d = s["level_difference"]
     crossings = np.count_nonzero(np.sign(d[1:]) != np.sign(d[:-1]))
@@ -73,8 +73,9 @@ def test_u_tube_swings_with_the_sum_gradient_once_its_weight_is_smooth(u_tube_sm
 
 def test_u_tube_swing_decays_but_keeps_most_of_its_amplitude_over_a_period(u_tube):
     """Measured decay rate 1.85 1/s at the ci preset (the paper's model: 1.87; the
-    Stokes-layer estimate is 0.15 1/s: the particle model damps harder); within one period (0.57 s) the amplitude falls by
-    less than 2/3, so the test fails for an over-damped or a growing swing."""
+    Stokes-layer estimate is 0.15 1/s: the particle model damps harder); within one period
+    (0.57 s) the amplitude falls by less than 2/3, so the test fails for an over-damped or a
+    growing swing."""
     scene, s = u_tube
     g = decay_rate(s["t"], s["level_difference"])
     T = scene.predictions["u_tube_period_s"]
