@@ -3,35 +3,35 @@
 What is simulated: a drop of area pi R^2 (R = 5 mm, 20 particles across at
 l0 = 0.5 mm), initially at rest, shaped as a circle, a square (side
 sqrt(pi) R) or an ellipse (semi-axes a = R / sqrt(aspect) along x,
-b = R sqrt(aspect) along y), with the surface-tension model of the paper
-(III.2, eqs. 8 to 14, after Himeno and Watanabe 1999; tmps/surface_tension.py)
-in zero gravity.  The viscosity defaults to 1e-4 m^2/s, 100 times water's:
-the model needs a grid-scale Ohnesorge number nu sqrt(rho / (sigma l0)) of
-about 0.4 (0.52 here; tmps/surface_tension.py); with water's viscosity the
-surface layer of the drop heats up and breaks apart within about 0.05 s
-(measured).  Finer particles need less: nu = 5e-5 at l0 = R / 30 (preset fine).
+b = R sqrt(aspect) along y), in zero gravity, at water's viscosity
+(nu = 1e-6 m^2/s).  Surface tension is the continuum surface force on the
+particles' colour field (st_model = csf, tmps/surface_tension.py), every
+fluid particle a pressure unknown (free_surface = spp, gradient = sum), and
+dt a quarter of the capillary limit.  ``--preset paper`` runs the paper's
+model instead (chord force, p = 0 on the surface, p_hat = min gradient),
+which needs 100 times water's viscosity: at 1e-6 that drop heats up and
+breaks apart within about 0.05 s (measured; FINDINGS_drop.md).
 
-What to expect:
-    circle   stays round; the mean interior pressure approaches the 2D
-             Laplace pressure sigma / R (14.55 Pa for water at R = 5 mm) with a
-             first-order discretisation error of about +2.7 l0 / R (measured:
-             +26 % at R = 10 l0, +14 % at 20 l0, +9 % at 30 l0);
+What to expect (measured, benchmarks/results/free_surface/FINDINGS_csf_drop.md):
+    circle   stays round and still: no particle leaves R + 3 l0, kinetic
+             energy below 1 % of the surface energy sigma 2 pi R; the mean
+             interior pressure is close to the 2D Laplace pressure sigma / R
+             (14.55 Pa for water at R = 5 mm);
     square   its corners round off and it relaxes toward a circle: the
              perimeter falls by about 11 % (4 sqrt(pi) R toward 2 pi R);
     ellipse  oscillates in the n = 2 mode (elongated along y, then along x,
              ...) with omega^2 = n (n^2 - 1) sigma / (rho R^3) = 6 sigma / (rho R^3)
              (Rayleigh 1879, Lamb 1932, 2D inviscid drop), a period of 0.106 s
-             for water at R = 5 mm, decaying at about 4 nu / R^2 (16 1/s at the
-             default viscosity); measured omega^2 is 36 % above the theory at
-             R = 10 l0, 20 % at 20 l0 (nu = 5e-5) and 4.5 % at 30 l0 (nu = 5e-5).
+             for water at R = 5 mm, decaying at 4 nu / R^2 (0.16 1/s for water).
 
-Run (0.3 s simulated: about 6 s at l0 = 0.5 mm, about 1 min with preset fine,
-1 core; --dt auto is limited by the capillary time step
-sqrt(rho l0^3 / (2 pi sigma)) = 0.52 ms at l0 = 0.5 mm):
+Run (0.3 s simulated: about 8 s at l0 = 0.5 mm, 1 core; --dt auto is
+limited by a quarter of the capillary time step sqrt(rho l0^3 / (2 pi sigma))
+= 0.52 ms at l0 = 0.5 mm):
     tmps run scenes/droplet.py
     tmps run scenes/droplet.py --set shape=square
     tmps run scenes/droplet.py --preset laplace
     tmps run scenes/droplet.py --preset fine
+    tmps run scenes/droplet.py --preset paper
 """
 
 import numpy as np
@@ -44,14 +44,10 @@ NAME = "droplet"
 
 # -- Parameters ---------------------------------------------------------------
 PARAMETERS = {
-    # re_st = 1.5 l0: between the first (l0) and second (2 l0) neighbours along the surface;
-    # at 1.0 l0 a moving surface loses its partners (measured, tests/test_surface_tension.py)
-    # the paper's free surface and gradient (p = 0 on surface particles, p_hat = min): with the
-    # default spp surface and sum gradient the n = 2 mode runs at omega^2 23 % below theory at
-    # R = 30 l0 (3.95 % with these) and a square drop relaxes less, although the Laplace pressure
-    # is closer (1.23 / 1.10 sigma/R at R = 10 / 20 l0, against 1.25 / 1.14)
-    **with_surface_tension(common(g=0.0, nu=1.0e-4, t_end=0.3, l0=0.5e-3, snapshot_every=0.01,
-                                  series_every=1.0e-3, free_surface="dirichlet", gradient="pmin"), re_st=1.5),
+    # re_st = 1.5 l0 (chord only): between the first (l0) and second (2 l0) neighbours along the
+    # surface; at 1.0 l0 a moving surface loses its partners (measured, tests/test_surface_tension.py)
+    **with_surface_tension(common(g=0.0, nu=1.0e-6, t_end=0.3, l0=0.5e-3, snapshot_every=0.01,
+                                  series_every=1.0e-3), re_st=1.5, st_model="csf", capillary_factor=0.25),
     "shape": Param("ellipse", "", "initial shape (all of area pi radius^2): circle, square or ellipse",
                    choices=("circle", "square", "ellipse")),
     "radius": Param(5.0e-3, "m", "radius R of the circle of equal area", (1.0e-4, 1.0)),
@@ -64,7 +60,11 @@ PRESETS = {
     "ci": {"radius": 0.02, "l0": 0.004, "t_end": 0.05},
     "laplace": {"shape": "circle"},
     "relax": {"shape": "square"},
-    "fine": {"l0": 1.0e-3 / 6.0, "nu": 5.0e-5},  # R = 30 l0: omega^2 within 5 %, sigma/R within 10 %
+    "fine": {"l0": 1.0e-3 / 6.0},  # R = 30 l0
+    # the paper's model (III.2, eqs. 8-14, p = 0 on surface particles, p_hat = min): stable only at
+    # 100 x water's viscosity; omega^2 +4 % and sigma/R +9 % at R = 30 l0 (nu = 5e-5 there)
+    "paper": {"st_model": "chord", "free_surface": "dirichlet", "gradient": "pmin", "nu": 1.0e-4,
+              "capillary_factor": 1.0},
 }
 
 

@@ -185,6 +185,17 @@ SURFACE_TENSION: dict[str, Param] = {
     "sigma": Param(72.75e-3, "N/m", "surface tension coefficient (water: 72.75e-3)", (0.0, 100.0)),
     "re_st": Param(1.5, "l0", "surface-tension partner search radius (paper: one diameter = 1.0; measured: "
                    "1.0 finds two partners for only 55 % of a drop's surface particles, 1.5 for 99.5 %)", (0.5, 4.0)),
+    "st_model": Param("chord", "", "surface-tension model: chord (the paper's, eqs. 8-14: toward the midpoint of the "
+                      "two farthest outer partners) or csf (continuum surface force on the colour field, Brackbill "
+                      "et al. 1992, Morris 2000: holds a drop of water together at water's viscosity with "
+                      "capillary_factor <= 0.25)", choices=("chord", "csf")),
+    "re_csf": Param(4.0, "l0", "csf: support of the colour field's Wendland C2 kernel (3.0 lets a drop of water "
+                    "break up; measured)", (2.0, 6.0)),
+    "re_csf_smooth": Param(4.0, "l0", "csf: radius over which the band's curvature is averaged (0 = none: the "
+                           "drop of water heats up 25 times faster; measured)", (0.0, 6.0)),
+    "capillary_factor": Param(1.0, "", "--dt auto: dt <= this times the capillary limit sqrt(rho l0^3 / "
+                              "(2 pi sigma)) (csf needs 0.25: a drop of water breaks up at 0.5 and l0 = R/20)",
+                              (0.01, 1.0)),
 }
 
 
@@ -267,6 +278,19 @@ class Radii:
     FROM = {"l0": "l0", "lattice": "lattice", "weight": "weight", "gradient_weight": "gradient_weight",
             "re_pnd": "re_pnd", "re_grad": "re_grad",
             "re_lap": "re_lap", "re_visc": "re_visc", "skin": "skin", "re_st": "re_st"}
+
+
+@dataclass(frozen=True)
+class Tension:
+    """The surface-tension model (scenes with sigma > 0; ``tmps.surface_tension``); radii in l0."""
+
+    model: str  # chord or csf
+    re_csf: float  # l0
+    re_csf_smooth: float  # l0
+    capillary_factor: float  # of the capillary time-step limit
+
+    FROM = {"model": "st_model", "re_csf": "re_csf", "re_csf_smooth": "re_csf_smooth",
+            "capillary_factor": "capillary_factor"}
 
 
 @dataclass(frozen=True)
@@ -377,6 +401,7 @@ class Numerics:
     time: TimeStep
     outputs: OutputCadence
     backend: BackendSettings
+    tension: Tension
 
     @property
     def l0(self) -> float:
@@ -391,7 +416,8 @@ class Numerics:
 
 
 GROUPS = {"radii": Radii, "surface": SurfaceRule, "pressure": PressureEquation, "solver": LinearSolver,
-          "collision": Collision, "time": TimeStep, "outputs": OutputCadence, "backend": BackendSettings}
+          "collision": Collision, "time": TimeStep, "outputs": OutputCadence, "backend": BackendSettings,
+          "tension": Tension}
 
 
 def physics_from(values: Mapping[str, Any], sigma: float = 0.0) -> Physics:
@@ -400,5 +426,5 @@ def physics_from(values: Mapping[str, Any], sigma: float = 0.0) -> Physics:
 
 def numerics_from(values: Mapping[str, Any], re_st: float = 0.0) -> Numerics:
     """The groups from resolved flat values; ``re_st`` (l0) is 0 without surface tension."""
-    values = dict(values, re_st=re_st)
+    values = {**{name: p.default for name, p in SURFACE_TENSION.items()}, **values, "re_st": re_st}
     return Numerics(**{name: _group(cls, values) for name, cls in GROUPS.items()})

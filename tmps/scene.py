@@ -133,6 +133,13 @@ def check_scene(scene: Scene) -> None:
     if scene.physics.sigma > 0 and not 0.0 < num.radii.re_st <= num.re_max:
         raise ParameterError(f"parameter 're_st' = {num.radii.re_st}: must be in (0, re_max = {num.re_max:g}] l0, "
                              "the largest interaction radius (the neighbour list covers no more)")
+    reach = num.re_max + num.radii.skin  # l0, the neighbour list's radius
+    tn = num.tension
+    if scene.physics.sigma > 0 and tn.model == "csf":
+        for name, value in (("re_csf", tn.re_csf), ("re_csf_smooth", tn.re_csf_smooth)):
+            if value > reach:
+                raise ParameterError(f"parameter '{name}' = {value:g}: must be at most re_max + skin = {reach:g} l0 "
+                                     "(the neighbour list covers no more)")
     pe = num.pressure
     if pe.wall_pressure == "neumann" and pe.free_surface != "spp":
         raise ParameterError(f"parameter 'wall_pressure' = 'neumann' needs free_surface = 'spp', got "

@@ -1,5 +1,20 @@
-"""The surface-tension stage (paper III.2, eqs. 8 to 14; after
-Himeno and Watanabe 1999): host side.
+"""The surface-tension stage: host side.  Two models (``st_model``):
+
+chord  the paper's (III.2, eqs. 8 to 14; after Himeno and Watanabe 1999), the
+       default: a force on each outer-layer particle toward the chord
+       midpoint of its two farthest outer partners, spread beneath it.
+csf    the continuum surface force (Brackbill, Kothe and Zemach 1992) on the
+       particles' colour field, with Morris's (2000) normalised curvature:
+       F_i = sigma kappa_i grad C_i A0 / chi, a force density spread over the
+       band where grad C != 0 (about re_csf deep), along the colour gradient,
+       with the band's curvature averaged over re_csf_smooth.  chi
+       (``csf_calibration``) makes the force on a lattice-cut circle total
+       2 pi sigma, as it must: the particles see only the inner half of the
+       colour jump (chi ~ 0.49 for the band integral alone) and the
+       divergence of the faceted surface's normals reads kappa about 1.5 / R.
+       It is the model that holds a drop of water together at water's
+       viscosity (benchmarks/results/free_surface/FINDINGS_csf_drop.md), with
+       dt at most a quarter of the capillary limit (``capillary_factor``).
 
 The Solver builds this stage only when the scene's sigma > 0, so a scene
 without surface tension compiles none of these kernels and allocates none of
@@ -25,6 +40,8 @@ drop heats up and breaks apart within about 0.05 s, also without the two
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import taichi as ti
 
@@ -34,6 +51,9 @@ from .kernels import surface_tension as kst
 from .kernels.neighbours import NeighbourList
 from .particles import ParticleState
 
+MODELS = ("chord", "csf")
+G_MIN = 0.1  # csf: a particle is in the band (has a normal) where |grad C| > G_MIN / re_csf (Morris 2000: 0.01)
+CALIBRATION_RADII = (15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0)  # l0, the lattice circles csf is calibrated on
 ROUND_OFF = 1.0e-6  # relative allowance on r_st: lattice neighbours at exactly re_st l0 count
 R_CONE = 1.5  # l0, reach of the outer-layer scan cone (between the 1st and 2nd lattice shells)
 COS_SPREAD = 0.5  # cos 60 deg: half-angle of the cone beneath a surface particle that shares its force
@@ -58,10 +78,17 @@ class SurfaceTension:
     """
 
     def __init__(self, count: int, const: Constants, sigma: float, re_st: float, l0: float, weight: int, *,
-                 spread_radius: float | None = None, r_cone: float | None = None):
-        """sigma (N/m), re_st (l0, partner search radius), l0 (m); the rest from ``const``."""
+                 spread_radius: float | None = None, r_cone: float | None = None, model: str = "chord",
+                 re_csf: float = 4.0, re_csf_smooth: float = 4.0, lattice: str = "staggered"):
+        """sigma (N/m), re_st (l0, partner search radius), l0 (m); the rest from ``const``.
+
+        model: chord or csf; re_csf, re_csf_smooth (l0): the csf model's colour-kernel support and
+        curvature-averaging radius; lattice: the initial lattice, on which csf is calibrated."""
         if sigma <= 0:
             raise ValueError("SurfaceTension needs sigma > 0 (the stage must not exist otherwise)")
+        if model not in MODELS:
+            raise ValueError(f"st_model {model!r} is not one of {MODELS}")
+        self.model = model
         self.sigma = float(sigma)  # N/m
         self.r_st = float(re_st * l0)  # m, partner search radius
         self.particle_mass = const.particle_mass  # kg/m, per unit depth
@@ -78,9 +105,21 @@ class SurfaceTension:
         self.wsum = ti.field(real, count)
         self.partners = ti.field(ti.i32, count)
         self.outer = ti.field(ti.i32, count)
+        if model == "csf":
+            self.h_csf, self.h_smooth = float(re_csf * l0), float(re_csf_smooth * l0)  # m
+            if max(self.h_csf, self.h_smooth) > const.r_list:
+                raise ValueError("re_csf and re_csf_smooth must not exceed the neighbour-list radius")
+            self.area = const.cell_area  # m^2, A0
+            self.chi = csf_calibration(lattice, re_csf, re_csf_smooth)
+            self.grad_c = ti.Vector.field(2, real, count)
+            self.kappa = ti.field(real, count)
+            self.kappa_s = ti.field(real, count)
 
     def compute(self, s: ParticleState, nl: NeighbourList) -> None:
-        """acc = surface-tension acceleration (m/s^2) of fluid particles (eqs. 8 to 12)."""
+        """acc = surface-tension acceleration (m/s^2) of fluid particles (chord: eqs. 8 to 12; csf)."""
+        if self.model == "csf":
+            self._compute_csf(s, nl)
+            return
         kst.outer_layer(s.pos, s.kind, s.surface, nl.start, nl.nbr, self.r_normal, self.wk, self.r_cone,
                         self.outer, self.normal)
         kst.surface_tension_force(s.pos, s.kind, self.outer, nl.start, nl.nbr, self.r_st * (1.0 + ROUND_OFF),
@@ -90,6 +129,16 @@ class SurfaceTension:
         kst.spread_force(s.pos, s.kind, nl.start, nl.nbr, self.force, self.normal, self.wsum, self.r_spread,
                          COS_SPREAD, 1.0 / self.particle_mass, self.acc)
 
+    def _compute_csf(self, s: ParticleState, nl: NeighbourList) -> None:
+        """acc_i = sigma kappa_s_i grad C_i A0 / (chi rho A0) (Brackbill et al. 1992; Morris 2000);
+        force = rho A0 acc, normal = the colour field's outward unit normal (0 off the band)."""
+        kst.csf_colour_gradient(s.pos, s.kind, nl.start, nl.nbr, self.h_csf, self.area, G_MIN / self.h_csf,
+                                self.grad_c, self.normal)
+        kst.csf_curvature(s.pos, s.kind, nl.start, nl.nbr, self.h_csf, self.normal, self.kappa)
+        kst.csf_force(s.pos, s.kind, nl.start, nl.nbr, self.h_smooth,
+                      self.sigma * self.area / (self.chi * self.particle_mass), self.grad_c, self.normal,
+                      self.kappa, self.kappa_s, self.acc)
+
     def host(self) -> dict[str, np.ndarray]:
         """numpy copies of the last call: force (N, 2) N/m, acc (N, 2) m/s^2, partners (N,),
         outer (N,) bool, normal (N, 2)."""
@@ -98,3 +147,56 @@ class SurfaceTension:
                 "partners": self.partners.to_numpy(),
                 "outer": self.outer.to_numpy().astype(bool),
                 "normal": self.normal.to_numpy().astype(np.float64)}
+
+
+def csf_force_on_lattice(pts: np.ndarray, area: float, h: float, h_smooth: float) -> np.ndarray:
+    """The csf force per unit sigma (1/m... times m^2: m) on fluid particles at ``pts`` (numpy twin of
+    kernels.surface_tension.csf_*, chi = 1; lengths in any one unit): (N, 2)."""
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(pts).query_pairs(max(h, h_smooth), output_type="ndarray")
+    i, j = np.concatenate([pairs[:, 0], pairs[:, 1]]), np.concatenate([pairs[:, 1], pairs[:, 0]])
+    x_ji = pts[i] - pts[j]  # x_i - x_j, pair (i, j) seen from i
+    r = np.linalg.norm(x_ji, axis=1)
+    q = r / h
+    dw = np.where(q < 1.0, -20.0 * q * (1.0 - q) ** 3 / h, 0.0)
+    gw = (dw / r)[:, None] * x_ji  # grad_i w_ij (unnormalised shape)
+    n = len(pts)
+    grad_c = np.zeros((n, 2))
+    np.add.at(grad_c, i, area * 7.0 / (np.pi * h * h) * gw)
+    gn = np.linalg.norm(grad_c, axis=1)
+    band = gn > G_MIN / h
+    normal = np.where(band[:, None], -grad_c / np.where(gn > 0, gn, 1.0)[:, None], 0.0)
+    use = band[i] & band[j]
+    num, den = np.zeros(n), np.zeros(n)
+    np.add.at(num, i[use], np.sum((normal[j] - normal[i])[use] * gw[use], axis=1))
+    np.add.at(den, i[use], np.sum(-x_ji[use] * gw[use], axis=1))
+    kappa = np.where(band & (den > 0), 2.0 * num / np.where(den > 0, den, 1.0), 0.0)
+    qs = r / h_smooth if h_smooth > 0 else np.full_like(r, np.inf)
+    ws = np.where(use & (qs < 1.0), (1.0 - qs) ** 4 * (1.0 + 4.0 * qs), 0.0) * gn[j]
+    top, bottom = kappa * gn, gn.copy()
+    np.add.at(top, i, ws * kappa[j])
+    np.add.at(bottom, i, ws)
+    kappa_s = np.where(band, top / np.where(band, bottom, 1.0), 0.0)
+    return (kappa_s * area)[:, None] * grad_c
+
+
+@functools.lru_cache(maxsize=None)
+def csf_calibration(lattice: str, re_csf: float, re_csf_smooth: float) -> float:
+    """chi: the inward csf force (chi = 1) on circles cut from the lattice, per 2 pi sigma, averaged over
+    the radii CALIBRATION_RADII (l0; lengths in l0, chi is dimensionless).  With the force divided by chi
+    a drop's total surface force is 2 pi sigma, whatever the radius (the Laplace pressure sigma / R)."""
+    from . import geometry
+
+    area = geometry.cell_area(lattice, 1.0)
+    span = max(CALIBRATION_RADII) + 2.0
+    lat = geometry.lattice_points(lattice, 1.0, (-span, -span), (span, span))
+    lat = lat - lat[np.argmin(np.sum(lat**2, axis=1))]
+    ratios = []
+    for radius in CALIBRATION_RADII:
+        pts = lat[np.sum(lat**2, axis=1) <= radius**2]
+        f = csf_force_on_lattice(pts, area, re_csf, re_csf_smooth)
+        rr = np.linalg.norm(pts, axis=1)
+        inward = -np.sum(f * pts, axis=1) / np.where(rr > 0, rr, 1.0)
+        ratios.append(np.sum(inward) / (2.0 * np.pi))
+    return float(np.mean(ratios))

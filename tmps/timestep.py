@@ -12,9 +12,10 @@ def choose_dt(scene: Scene, max_speed: float, previous: float = 0.0) -> float:
     """The time step (s): fixed, or CFL-adaptive for ``dt = 'auto'``.
 
     auto: dt = min(dt_max, courant l0 / U, 0.125 l0^2 / nu,
-                   sqrt(rho l0^3 / (2 pi sigma)))
+                   f_cap sqrt(rho l0^3 / (2 pi sigma)))
     (Courant; explicit viscous diffusion; capillary wave limit of Brackbill
-    et al. 1992, only with surface tension).  ``max_speed`` is u_max (m/s) of
+    et al. 1992, only with surface tension; f_cap = ``capillary_factor``, 1 by
+    default).  ``max_speed`` is u_max (m/s) of
     the current state, ``previous`` the dt of the step before (0 at the start).
 
     The Courant speed U (``courant_speed``):
@@ -42,7 +43,8 @@ def choose_dt(scene: Scene, max_speed: float, previous: float = 0.0) -> float:
     if phys.nu > 0:
         dt = min(dt, 0.125 * l0**2 / phys.nu)
     if phys.sigma > 0:
-        dt = min(dt, math.sqrt(phys.rho * l0**3 / (2 * math.pi * phys.sigma)))
+        cap = scene.numerics.tension.capillary_factor
+        dt = min(dt, cap * math.sqrt(phys.rho * l0**3 / (2 * math.pi * phys.sigma)))
     return dt
 
 

@@ -220,3 +220,100 @@ def spread_force(pos: ti.template(), kind: ti.template(), start: ti.template(), 
                         a += force[i] * (w_spread(r_ij, r_s) / wsum[i])
             a *= inv_mass
         st_acc[j] = a
+
+
+# -- st_model = csf: continuum surface force on the colour field (Brackbill et al. 1992; Morris 2000) -----
+
+@ti.func
+def w_csf(r, h):
+    """Wendland C2 shape (dimensionless), (1 - q)^4 (1 + 4 q) for q = r / h < 1 (r, h in m); the 2D kernel
+    is 7 / (pi h^2) times it (unit integral; Wendland 1995)."""
+    out = 0.0
+    q = r / h
+    if q < 1.0:
+        out = (1.0 - q) ** 4 * (1.0 + 4.0 * q)
+    return out
+
+
+@ti.func
+def dw_csf(r, h):
+    """d w_csf / dr (1/m): -20 q (1 - q)^3 / h for q = r / h < 1."""
+    out = 0.0
+    q = r / h
+    if q < 1.0:
+        out = -20.0 * q * (1.0 - q) ** 3 / h
+    return out
+
+
+@ti.kernel
+def csf_colour_gradient(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(),
+                        h: float, area: float, g_min: float, grad_c: ti.template(), normal: ti.template()):
+    """grad_c_i = sum_j A0 grad_i W(x_i - x_j) (1/m; W = Wendland C2 of support h, unit integral), pointing
+    into the fluid; normal_i = -grad_c_i / |grad_c_i| (outward) where |grad_c_i| > g_min (1/m), else 0."""
+    alpha = 7.0 / (3.141592653589793 * h * h)
+    for i in pos:
+        g = ti.Vector([0.0, 0.0])
+        unit = ti.Vector([0.0, 0.0])
+        if kind[i] == FLUID:
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if kind[j] != DEACTIVATED:
+                    x_ji = pos[i] - pos[j]
+                    r = x_ji.norm()
+                    if r > 0.0:
+                        g += (area * alpha * dw_csf(r, h) / r) * x_ji
+            if g.norm() > g_min:
+                unit = -g / g.norm()
+        grad_c[i] = g
+        normal[i] = unit
+
+
+@ti.kernel
+def csf_curvature(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(), h: float,
+                  normal: ti.template(), kappa: ti.template()):
+    """kappa_i = div n (1/m) over the neighbours with a normal, normalised by the same sum of div x / 2
+    (Morris 2000, eq. 21); 0 where i has no normal."""
+    for i in pos:
+        kap = 0.0
+        if kind[i] == FLUID and normal[i].norm() > 0.0:
+            num = 0.0
+            den = 0.0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if kind[j] == FLUID and normal[j].norm() > 0.0:
+                    x_ji = pos[i] - pos[j]
+                    r = x_ji.norm()
+                    if r > 0.0:
+                        gw = (dw_csf(r, h) / r) * x_ji
+                        num += (normal[j] - normal[i]).dot(gw)
+                        den += (pos[j] - pos[i]).dot(gw)
+            if den > 0.0:
+                kap = 2.0 * num / den
+        kappa[i] = kap
+
+
+@ti.kernel
+def csf_force(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(), h_s: float,
+              coef: float, grad_c: ti.template(), normal: ti.template(), kappa: ti.template(),
+              kappa_s: ti.template(), st_acc: ti.template()):
+    """kappa_s_i = sum_j kappa_j |grad_c_j| w(r_ij, h_s) / sum_j |grad_c_j| w (1/m; j = i and the neighbours
+    with a normal: the band's curvature smoothed over h_s, m); st_acc_i = coef kappa_s_i grad_c_i (m/s^2),
+    coef = sigma A0 / (chi m_i)."""
+    for i in pos:
+        a = ti.Vector([0.0, 0.0])
+        ks = 0.0
+        if kind[i] == FLUID and normal[i].norm() > 0.0:
+            num = kappa[i] * grad_c[i].norm()
+            den = grad_c[i].norm()
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if h_s > 0.0 and kind[j] == FLUID and normal[j].norm() > 0.0:
+                    r = (pos[j] - pos[i]).norm()
+                    if r > 0.0:
+                        wt = grad_c[j].norm() * w_csf(r, h_s)
+                        num += kappa[j] * wt
+                        den += wt
+            ks = num / den
+            a = (coef * ks) * grad_c[i]
+        kappa_s[i] = ks
+        st_acc[i] = a
