@@ -7,7 +7,7 @@ b = R sqrt(aspect) along y), in zero gravity, at water's viscosity
 (nu = 1e-6 m^2/s).  Surface tension is the continuum surface force on the
 particles' colour field (st_model = csf, tmps/surface_tension.py), every
 fluid particle a pressure unknown (free_surface = spp, gradient = sum), and
-dt a quarter of the capillary limit.  ``--preset paper`` runs the paper's
+dt an eighth of the capillary limit.  ``--preset paper`` runs the paper's
 model instead (chord force, p = 0 on the surface, p_hat = min gradient),
 which needs 100 times water's viscosity: at 1e-6 that drop heats up and
 breaks apart within about 0.05 s (measured; FINDINGS_drop.md).
@@ -24,8 +24,8 @@ What to expect (measured, benchmarks/results/free_surface/FINDINGS_csf_drop.md):
              (Rayleigh 1879, Lamb 1932, 2D inviscid drop), a period of 0.106 s
              for water at R = 5 mm, decaying at 4 nu / R^2 (0.16 1/s for water).
 
-Run (0.3 s simulated: about 8 s at l0 = 0.5 mm, 1 core; --dt auto is
-limited by a quarter of the capillary time step sqrt(rho l0^3 / (2 pi sigma))
+Run (0.3 s simulated: about 12 s at l0 = 0.5 mm, 1 core; --dt auto is
+limited by an eighth of the capillary time step sqrt(rho l0^3 / (2 pi sigma))
 = 0.52 ms at l0 = 0.5 mm):
     tmps run scenes/droplet.py
     tmps run scenes/droplet.py --set shape=square
@@ -47,7 +47,7 @@ PARAMETERS = {
     # re_st = 1.5 l0 (chord only): between the first (l0) and second (2 l0) neighbours along the
     # surface; at 1.0 l0 a moving surface loses its partners (measured, tests/test_surface_tension.py)
     **with_surface_tension(common(g=0.0, nu=1.0e-6, t_end=0.3, l0=0.5e-3, snapshot_every=0.01,
-                                  series_every=1.0e-3), re_st=1.5, st_model="csf", capillary_factor=0.25),
+                                  series_every=1.0e-3), re_st=1.5, st_model="csf", capillary_factor=0.125),
     "shape": Param("ellipse", "", "initial shape (all of area pi radius^2): circle, square or ellipse",
                    choices=("circle", "square", "ellipse")),
     "radius": Param(5.0e-3, "m", "radius R of the circle of equal area", (1.0e-4, 1.0)),
@@ -126,11 +126,14 @@ def build(p):
         deformation: (<x'^2> - <y'^2>) / (<x'^2> + <y'^2>), x' = x - centroid,
             signed n = 2 mode (about (a - b) / R for an ellipse close to a circle);
         mode2_amplitude (m): R_eq deformation / 2 with R_eq = sqrt(2 (<x'^2> + <y'^2>)),
-            about (a - b) / 2 (positive when elongated along x)."""
+            about (a - b) / 2 (positive when elongated along x);
+        outer_radius (m): the largest fluid distance from the centroid (a drop that
+            throws particles shows it; one that leaves the domain passed 3 R first)."""
         fluid = s["kind"] == geo.FLUID
         x, pr = s["pos"][fluid], s["p"][fluid]
         if len(x) < 3:  # the drop has left the domain (a broken-up run): nothing to measure
-            return {k: float("nan") for k in ("interior_pressure", "perimeter", "deformation", "mode2_amplitude")}
+            return {k: float("nan") for k in ("interior_pressure", "perimeter", "deformation", "mode2_amplitude",
+                                              "outer_radius")}
         b = boundary(x)
         perimeter = float(np.sum(np.linalg.norm(np.roll(b, -1, axis=0) - b, axis=1)))
         from scipy.spatial import cKDTree
@@ -143,7 +146,8 @@ def build(p):
         return {"interior_pressure": float(np.mean(pr[inner])) if inner.any() else float("nan"),
                 "perimeter": perimeter,
                 "deformation": deformation,
-                "mode2_amplitude": float(0.5 * np.sqrt(2.0 * (ixx + iyy)) * deformation)}
+                "mode2_amplitude": float(0.5 * np.sqrt(2.0 * (ixx + iyy)) * deformation),
+                "outer_radius": float(np.sqrt(np.max(np.einsum("ij,ij->i", d, d))))}
 
     def error_metric(series, ref):
         """tmps bench's metric.  circle: |mean interior pressure over the second half

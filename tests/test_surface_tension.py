@@ -37,10 +37,12 @@ from tmps.params import COMMON, resolve, with_surface_tension
 from tmps.runner import run
 from tmps.scene import load_scene, make_scene
 from tmps.stepper import Solver
-from tmps.surface_tension import SurfaceTension
+from tmps.surface_tension import SurfaceTension, csf_force_on_lattice
 
 L0 = 1.0e-3
 SIGMA, RHO = 72.75e-3, 1000.0
+# the droplet scene's preset "paper": the paper's chord model, which the tests below the csf ones measure
+PAPER = {"st_model": "chord", "free_surface": "dirichlet", "gradient": "pmin", "nu": 1.0e-4, "capillary_factor": 1.0}
 
 
 # -- helpers --------------------------------------------------------------------
@@ -147,7 +149,7 @@ def test_flat_surface_gets_no_force_and_only_its_top_row_is_the_model_surface():
 def test_spreading_beneath_the_surface_conserves_the_total_force():
     """The force of each surface particle is shared with the fluid beneath it:
     sum_j rho A_cell a_j equals sum_i F_i, and the shares stay within r_s = re_grad."""
-    scene = load_scene_droplet(shape="circle", l0=0.5e-3)
+    scene = load_scene_droplet(shape="circle", l0=0.5e-3, **PAPER)
     solver = Solver(scene)
     solver.initialise()
     st = solver.surface_tension
@@ -212,13 +214,69 @@ def laplace_ratio(scene, s, t_from):
     return float(np.mean(s["interior_pressure"][s["t"] >= t_from]) / (sigma / R))
 
 
+def test_csf_kernels_match_their_numpy_twin_on_the_initial_drop():
+    """st_model = csf: the device kernels' acceleration on the initial circle (R = 10 l0) equals
+    the host twin ``csf_force_on_lattice`` (the one the calibration chi is computed with) divided
+    by chi and the particle mass, to round-off; the force points inward and sums to nothing."""
+    scene = load_scene_droplet(shape="circle", l0=0.5e-3)
+    solver = Solver(scene)
+    solver.initialise()
+    st = solver.surface_tension
+    acc = apply(solver, st)["acc"]
+    pos = solver.state.pos.to_numpy()
+    l0 = scene.numerics.l0
+    twin = csf_force_on_lattice(pos / l0, geo.cell_area("staggered", 1.0), 4.0, 4.0) * SIGMA  # N/m
+    twin /= st.chi * RHO * geo.cell_area("staggered", l0)
+    np.testing.assert_allclose(acc, twin, rtol=0, atol=1e-9 * np.abs(twin).max())
+    centre = pos.mean(axis=0)
+    has = np.linalg.norm(acc, axis=1) > 0
+    assert np.einsum("ij,ij->i", acc[has], pos[has] - centre).max() < 0  # every force points inward
+    assert np.linalg.norm(acc.sum(axis=0)) < 1e-9 * np.abs(acc).sum()
+
+
+def test_csf_calibration_spreads_less_than_ten_percent_over_lattice_circles():
+    """chi averages the inward force (per 2 pi sigma) over lattice circles of 15 to 45 l0; each
+    circle is within 10 % of it (measured -7.3 to +7.8 %: the faceted cuts differ; the Laplace
+    and mode tests below inherit this spread as their floor), on both lattices."""
+    from tmps import surface_tension as tst
+
+    for lattice in ("staggered", "square"):
+        chi = tst.csf_calibration(lattice, 4.0, 4.0)
+        pts0 = geo.lattice_points(lattice, 1.0, (-47, -47), (47, 47))
+        pts0 = pts0 - pts0[np.argmin(np.sum(pts0**2, axis=1))]
+        for radius in tst.CALIBRATION_RADII:
+            pts = pts0[np.sum(pts0**2, axis=1) <= radius**2]
+            f = csf_force_on_lattice(pts, geo.cell_area(lattice, 1.0), 4.0, 4.0)
+            rr = np.linalg.norm(pts, axis=1)
+            inward = np.sum(-np.sum(f * pts, axis=1) / np.where(rr > 0, rr, 1.0)) / (2 * np.pi)
+            assert abs(inward / chi - 1.0) < 0.10, (lattice, radius, inward / chi)
+
+
+def test_drop_of_water_holds_together_and_stays_still_for_half_a_second(tmp_path_factory):
+    """The droplet scene's defaults (csf, nu = 1e-6, spp, dt an eighth of the capillary limit), a
+    circle at R = 10 l0 (l0 = 0.5 mm) for 0.5 s: no particle beyond R + 3 l0 from the centroid
+    (measured: the outermost stays at 1.000 R), kinetic energy below 1 % of sigma 2 pi R (the
+    issue's target; measured max 0.11 %), and the interior pressure (mean over 0.25-0.5 s)
+    within 10 % of sigma / R (the calibration's spread over lattice circles, see above;
+    measured -3.6 %).  The paper's chord model throws every particle by 0.5 s here."""
+    scene, s = run_droplet(tmp_path_factory, "water10", shape="circle", l0=5e-3 / 10, t_end=0.5)
+    R, sigma = scene.values["radius"], scene.values["sigma"]
+    assert scene.values["nu"] == 1.0e-6
+    assert np.nanmax(s["outer_radius"]) < R + 3 * scene.numerics.l0, np.nanmax(s["outer_radius"]) / R
+    ke = np.max(s["kinetic_energy"]) / (sigma * 2 * np.pi * R)
+    ratio = laplace_ratio(scene, s, 0.25)
+    print(f"\nwater drop R = 10 l0: max KE / E0 = {ke:.4f}, p_int / (sigma/R) = {ratio:.4f}")
+    assert ke < 0.01
+    assert abs(ratio - 1.0) < 0.10, ratio
+
+
 def test_circular_drop_interior_pressure_matches_laplace_within_10_percent_at_30_particles_per_radius(
         tmp_path_factory):
     """Mean interior pressure (fluid deeper than 3 l0), averaged over 0.018 to 0.025 s
     (settled), within 10 % of sigma / R at R = 30 l0.  Measured +8.96 %: the limit
     is the issue's acceptance figure and leaves only 1.1x; the error is the
     first-order discretisation error (about 2.7 l0 / R), not noise."""
-    scene, s = run_droplet(tmp_path_factory, "laplace30", shape="circle", l0=5e-3 / 30, t_end=0.025)
+    scene, s = run_droplet(tmp_path_factory, "laplace30", shape="circle", l0=5e-3 / 30, t_end=0.025, **PAPER)
     ratio = laplace_ratio(scene, s, 0.018)
     print(f"\nLaplace R/l0 = 30: p_int / (sigma/R) = {ratio:.4f}")
     assert abs(ratio - 1.0) < 0.10, f"p_int / (sigma/R) = {ratio:.3f}"
@@ -229,8 +287,8 @@ def test_laplace_pressure_error_falls_at_first_order_and_extrapolates_to_sigma_o
     a ratio of 0.51 against the limit 0.7) and the Richardson extrapolation
     2 p(20) - p(10) is within 1.5 % of sigma / R (measured +0.59 %; 2.5x, since it is
     the difference of two errors 45x and 23x larger, each moving with the platform)."""
-    sc10, s10 = run_droplet(tmp_path_factory, "laplace10", shape="circle", l0=5e-3 / 10, t_end=0.045)
-    sc20, s20 = run_droplet(tmp_path_factory, "laplace20", shape="circle", l0=5e-3 / 20, t_end=0.045)
+    sc10, s10 = run_droplet(tmp_path_factory, "laplace10", shape="circle", l0=5e-3 / 10, t_end=0.045, **PAPER)
+    sc20, s20 = run_droplet(tmp_path_factory, "laplace20", shape="circle", l0=5e-3 / 20, t_end=0.045, **PAPER)
     p10, p20 = laplace_ratio(sc10, s10, 0.03), laplace_ratio(sc20, s20, 0.03)
     print(f"\nLaplace R/l0 = 10: {p10:.4f}, 20: {p20:.4f}, Richardson: {2 * p20 - p10:.4f}")
     assert p10 > p20 > 1.0, (p10, p20)
@@ -244,7 +302,7 @@ def test_square_drop_relaxes_toward_a_circle(tmp_path_factory):
     polygon measure of the settled drop ends below the ideal circle's, so 2x
     margin) and never rises above its start; the drop does not break up
     (perimeter stays above 90 % of 2 pi R's share; measured 93.2 %)."""
-    scene, s = run_droplet(tmp_path_factory, "square", shape="square", l0=5e-3 / 10, t_end=0.15)
+    scene, s = run_droplet(tmp_path_factory, "square", shape="square", l0=5e-3 / 10, t_end=0.15, **PAPER)
     P = s["perimeter"]
     P0 = P[0]
     ideal = P0 * 2 * np.pi / (4 * np.sqrt(np.pi))  # the same polygon measure on a circle
@@ -261,7 +319,7 @@ def test_elliptic_drop_oscillates_in_the_n2_mode_at_the_capillary_frequency(tmp_
     omega_0^2 = omega_d^2 + gamma^2 within 8 % of 6 sigma / (rho R^3) (measured +3.95 %;
     2x for platform spread and the fit; the issue asked for 15 %)."""
     scene, s = run_droplet(tmp_path_factory, "ellipse30", shape="ellipse", aspect=1.15, l0=5e-3 / 30,
-                           nu=5e-5, t_end=0.16, series_every=2.0e-3)
+                           t_end=0.16, series_every=2.0e-3, **{**PAPER, "nu": 5e-5})
     t, D = s["t"], s["deformation"]
     w_th = np.sqrt(scene.predictions["mode2_omega2_1_s2"])
 

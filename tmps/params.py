@@ -188,13 +188,14 @@ SURFACE_TENSION: dict[str, Param] = {
     "st_model": Param("chord", "", "surface-tension model: chord (the paper's, eqs. 8-14: toward the midpoint of the "
                       "two farthest outer partners) or csf (continuum surface force on the colour field, Brackbill "
                       "et al. 1992, Morris 2000: holds a drop of water together at water's viscosity with "
-                      "capillary_factor <= 0.25)", choices=("chord", "csf")),
+                      "capillary_factor 0.125)", choices=("chord", "csf")),
     "re_csf": Param(4.0, "l0", "csf: support of the colour field's Wendland C2 kernel (3.0 lets a drop of water "
                     "break up; measured)", (2.0, 6.0)),
     "re_csf_smooth": Param(4.0, "l0", "csf: radius over which the band's curvature is averaged (0 = none: the "
                            "drop of water heats up 25 times faster; measured)", (0.0, 6.0)),
     "capillary_factor": Param(1.0, "", "--dt auto: dt <= this times the capillary limit sqrt(rho l0^3 / "
-                              "(2 pi sigma)) (csf needs 0.25: a drop of water breaks up at 0.5 and l0 = R/20)",
+                              "(2 pi sigma)); a drop of water with csf at l0 = R/20 holds at 0.125, throws particles after 0.45 s "
+                              "at 0.25 and after 0.07-0.23 s at 0.5 (measured)",
                               (0.01, 1.0)),
 }
 

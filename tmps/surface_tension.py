@@ -14,7 +14,7 @@ csf    the continuum surface force (Brackbill, Kothe and Zemach 1992) on the
        divergence of the faceted surface's normals reads kappa about 1.5 / R.
        It is the model that holds a drop of water together at water's
        viscosity (benchmarks/results/free_surface/FINDINGS_csf_drop.md), with
-       dt at most a quarter of the capillary limit (``capillary_factor``).
+       dt at most an eighth of the capillary limit (``capillary_factor``).
 
 The Solver builds this stage only when the scene's sigma > 0, so a scene
 without surface tension compiles none of these kernels and allocates none of
@@ -150,7 +150,7 @@ class SurfaceTension:
 
 
 def csf_force_on_lattice(pts: np.ndarray, area: float, h: float, h_smooth: float) -> np.ndarray:
-    """The csf force per unit sigma (1/m... times m^2: m) on fluid particles at ``pts`` (numpy twin of
+    """The csf force per unit sigma (dimensionless: kappa grad C A0) on fluid particles at ``pts`` (numpy twin of
     kernels.surface_tension.csf_*, chi = 1; lengths in any one unit): (N, 2)."""
     from scipy.spatial import cKDTree
 
