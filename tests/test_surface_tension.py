@@ -270,6 +270,30 @@ def test_drop_of_water_holds_together_and_stays_still_for_half_a_second(tmp_path
     assert abs(ratio - 1.0) < 0.10, ratio
 
 
+def test_elliptic_drop_of_water_oscillates_about_the_circle_as_a_liquid(tmp_path_factory):
+    """The droplet scene's defaults (csf, nu = 1e-6), aspect 1.15 at R = 10 l0 for 0.3 s (2.8
+    periods): a damped cosine fitted to the deformation oscillates about the circle, its mean
+    within 10 % of its amplitude (measured -0.0062 against 0.14: a liquid; the pair potential of
+    FINDINGS_spp_drop.md held 85-94 % of the initial deformation, an elastic solid), with
+    omega_0^2 within 25 % of 6 sigma / (rho R^3) (measured -13.8 %, -12.5 % at R = 30 l0; the
+    calibration's +-8 % spread on top; the issue's 5 % is not reached, FINDINGS_csf_drop.md)."""
+    scene, s = run_droplet(tmp_path_factory, "water_ellipse10", shape="ellipse", aspect=1.15, l0=5e-3 / 10,
+                           t_end=0.3)
+    t, D = s["t"], s["deformation"]
+    w_th = np.sqrt(scene.predictions["mode2_omega2_1_s2"])
+
+    def f(t, A, g, w, ph, C):
+        return A * np.exp(-g * t) * np.cos(w * t + ph) + C
+
+    (A, g, w, ph, C), _ = curve_fit(f, t, D, p0=[D[0], 1.0, w_th, 0.0, 0.0])
+    ratio = (w * w + g * g) / w_th**2
+    print(f"\nwater ellipse R = 10 l0: omega_0^2 / theory = {ratio:.4f}, gamma = {g:.2f} 1/s, mean {C:.4f}, "
+          f"amplitude {A:.4f}")
+    assert np.sqrt(np.mean((f(t, A, g, w, ph, C) - D) ** 2)) < 0.1 * abs(A)  # it is a damped cosine
+    assert abs(C) < 0.1 * abs(A), (C, A)
+    assert abs(ratio - 1.0) < 0.25, ratio
+
+
 def test_circular_drop_interior_pressure_matches_laplace_within_10_percent_at_30_particles_per_radius(
         tmp_path_factory):
     """Mean interior pressure (fluid deeper than 3 l0), averaged over 0.018 to 0.025 s
