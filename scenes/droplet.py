@@ -15,14 +15,17 @@ breaks apart within about 0.05 s (measured; FINDINGS_drop.md).
 What to expect (measured, benchmarks/results/free_surface/FINDINGS_csf_drop.md):
     circle   stays round and still: no particle leaves R + 3 l0, kinetic
              energy below 1 % of the surface energy sigma 2 pi R; the mean
-             interior pressure is close to the 2D Laplace pressure sigma / R
-             (14.55 Pa for water at R = 5 mm);
+             interior pressure approaches the 2D Laplace pressure sigma / R
+             (14.55 Pa for water at R = 5 mm) at first order: +14.8 % at
+             R = 10 l0, +7.2 % at 20 l0;
     square   its corners round off and it relaxes toward a circle: the
              perimeter falls by about 11 % (4 sqrt(pi) R toward 2 pi R);
     ellipse  oscillates in the n = 2 mode (elongated along y, then along x,
              ...) with omega^2 = n (n^2 - 1) sigma / (rho R^3) = 6 sigma / (rho R^3)
              (Rayleigh 1879, Lamb 1932, 2D inviscid drop), a period of 0.106 s
-             for water at R = 5 mm, decaying at 4 nu / R^2 (0.16 1/s for water).
+             for water at R = 5 mm, decaying at 4 nu / R^2 (0.16 1/s for water);
+             measured omega^2 +15.8 % at R = 10 l0, +1.6 % at 30 l0 (preset
+             fine), decaying at 0.4-0.5 1/s.
 
 Run (0.3 s simulated: about 12 s at l0 = 0.5 mm, 1 core; --dt auto is
 limited by an eighth of the capillary time step sqrt(rho l0^3 / (2 pi sigma))

@@ -25,6 +25,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 import taichi as ti
 from scipy.optimize import curve_fit
 from scipy.spatial import cKDTree
@@ -214,19 +215,20 @@ def laplace_ratio(scene, s, t_from):
     return float(np.mean(s["interior_pressure"][s["t"] >= t_from]) / (sigma / R))
 
 
-def test_csf_kernels_match_their_numpy_twin_on_the_initial_drop():
+@pytest.mark.parametrize("curvature", ["corrected", "morris"])
+def test_csf_kernels_match_their_numpy_twin_on_the_initial_drop(curvature):
     """st_model = csf: the device kernels' acceleration on the initial circle (R = 10 l0) equals
     the host twin ``csf_force_on_lattice`` (the one the calibration chi is computed with) divided
     by chi and the particle mass, to round-off; the force points inward and sums to nothing."""
-    scene = load_scene_droplet(shape="circle", l0=0.5e-3)
+    scene = load_scene_droplet(shape="circle", l0=0.5e-3, csf_curvature=curvature)
     solver = Solver(scene)
     solver.initialise()
     st = solver.surface_tension
     acc = apply(solver, st)["acc"]
     pos = solver.state.pos.to_numpy()
     l0 = scene.numerics.l0
-    twin = csf_force_on_lattice(pos / l0, geo.cell_area("staggered", 1.0), 4.0, 4.0) * SIGMA  # N/m
-    twin /= st.chi * RHO * geo.cell_area("staggered", l0)
+    twin, _ = csf_force_on_lattice(pos / l0, geo.cell_area("staggered", 1.0), 4.0, 4.0, curvature == "corrected")
+    twin *= SIGMA / (st.chi * RHO * geo.cell_area("staggered", l0))  # N/m per sigma -> m/s^2
     np.testing.assert_allclose(acc, twin, rtol=0, atol=1e-9 * np.abs(twin).max())
     centre = pos.mean(axis=0)
     has = np.linalg.norm(acc, axis=1) > 0
@@ -234,31 +236,71 @@ def test_csf_kernels_match_their_numpy_twin_on_the_initial_drop():
     assert np.linalg.norm(acc.sum(axis=0)) < 1e-9 * np.abs(acc).sum()
 
 
-def test_csf_calibration_spreads_less_than_ten_percent_over_lattice_circles():
-    """chi averages the inward force (per 2 pi sigma) over lattice circles of 15 to 45 l0; each
-    circle is within 10 % of it (measured -7.3 to +7.8 %: the faceted cuts differ; the Laplace
-    and mode tests below inherit this spread as their floor), on both lattices."""
+def ring_disc(radius: int) -> np.ndarray:
+    """A disc of concentric rings 1 apart (ring k: round(2 pi k) points), so its edge is a smooth
+    circle of radius radius + 1/2, unlike a circle cut from a lattice (faceted)."""
+    pts = [np.zeros((1, 2))]
+    for k in range(1, radius + 1):
+        m = int(round(2 * np.pi * k))
+        th = 2 * np.pi * np.arange(m) / m + 0.5 * k
+        pts.append(np.c_[k * np.cos(th), k * np.sin(th)])
+    return np.concatenate(pts)
+
+
+def test_corrected_csf_curvature_reads_one_over_r_on_a_smooth_circle():
+    """On ring discs (smooth edges), the inward csf force divided by the band integral of
+    A0 |grad C| is 2 pi / R_eq times kappa R_eq: with the corrected divergence kappa R_eq is
+    within 10 % of 1 at R = 10 (measured 1.088) and within 4 % from R = 20 on (1.003, 0.980,
+    0.970 at 20, 30, 40: second order in re_csf / R plus the ring spacing); Morris's scalar
+    normalisation reads 1.45-1.56, which is why it needs the lattice calibration."""
+    for radius, limit in ((10, 0.10), (20, 0.04), (30, 0.04), (40, 0.04)):
+        x = ring_disc(radius)
+        r_eq = radius + 0.5
+        area = np.pi * r_eq**2 / len(x)
+        for corrected in (True, False):
+            f, band = csf_force_on_lattice(x, area, 4.0, 4.0, corrected)
+            rr = np.linalg.norm(x, axis=1)
+            inward = np.sum(-np.sum(f * x, axis=1) / np.where(rr > 0, rr, 1.0))
+            kappa_r = inward / (2 * np.pi * np.sum(band) / (2 * np.pi * r_eq))
+            if corrected:
+                assert abs(kappa_r - 1.0) < limit, (radius, kappa_r)
+            else:
+                assert kappa_r > 1.4, (radius, kappa_r)
+
+
+def test_csf_calibration_is_the_band_integral_and_spreads_little_over_lattice_circles():
+    """corrected: chi = sum A0 |grad C| per perimeter, 0.49 on both lattices (the inner half of the
+    colour jump), each lattice circle of 15 to 45 l0 within 3 % of it (measured within 1 %).
+    morris: chi = the inward force per 2 pi sigma, each circle within 10 % (measured -7.3 to
+    +7.8 %: the faceted cuts differ)."""
     from tmps import surface_tension as tst
 
     for lattice in ("staggered", "square"):
-        chi = tst.csf_calibration(lattice, 4.0, 4.0)
         pts0 = geo.lattice_points(lattice, 1.0, (-47, -47), (47, 47))
         pts0 = pts0 - pts0[np.argmin(np.sum(pts0**2, axis=1))]
+        area = geo.cell_area(lattice, 1.0)
+        chi_c = tst.csf_calibration(lattice, 4.0, 4.0, True)
+        chi_m = tst.csf_calibration(lattice, 4.0, 4.0, False)
+        assert 0.45 < chi_c < 0.52, chi_c
         for radius in tst.CALIBRATION_RADII:
             pts = pts0[np.sum(pts0**2, axis=1) <= radius**2]
-            f = csf_force_on_lattice(pts, geo.cell_area(lattice, 1.0), 4.0, 4.0)
+            r_eq = np.sqrt(len(pts) * area / np.pi)
+            _, band = csf_force_on_lattice(pts, area, 4.0, 4.0, True)
+            assert abs(np.sum(band) / (2 * np.pi * r_eq) / chi_c - 1.0) < 0.03, (lattice, radius)
+            f, _ = csf_force_on_lattice(pts, area, 4.0, 4.0, False)
             rr = np.linalg.norm(pts, axis=1)
             inward = np.sum(-np.sum(f * pts, axis=1) / np.where(rr > 0, rr, 1.0)) / (2 * np.pi)
-            assert abs(inward / chi - 1.0) < 0.10, (lattice, radius, inward / chi)
+            assert abs(inward / chi_m - 1.0) < 0.10, (lattice, radius, inward / chi_m)
 
 
 def test_drop_of_water_holds_together_and_stays_still_for_half_a_second(tmp_path_factory):
     """The droplet scene's defaults (csf, nu = 1e-6, spp, dt an eighth of the capillary limit), a
     circle at R = 10 l0 (l0 = 0.5 mm) for 0.5 s: no particle beyond R + 3 l0 from the centroid
     (measured: the outermost stays at 1.000 R), kinetic energy below 1 % of sigma 2 pi R (the
-    issue's target; measured max 0.11 %), and the interior pressure (mean over 0.25-0.5 s)
-    within 10 % of sigma / R (the calibration's spread over lattice circles, see above;
-    measured -3.6 %).  The paper's chord model throws every particle by 0.5 s here."""
+    issue's target; measured max 0.06 %), and the interior pressure (mean over 0.25-0.5 s)
+    within 20 % of sigma / R: measured +14.8 %, an error that falls with R (+7.2 % at R = 20 l0,
+    +6.4 % at 30 l0; FINDINGS_csf_drop.md), so 1.35x.  The paper's chord model throws every particle
+    by 0.5 s here."""
     scene, s = run_droplet(tmp_path_factory, "water10", shape="circle", l0=5e-3 / 10, t_end=0.5)
     R, sigma = scene.values["radius"], scene.values["sigma"]
     assert scene.values["nu"] == 1.0e-6
@@ -267,16 +309,16 @@ def test_drop_of_water_holds_together_and_stays_still_for_half_a_second(tmp_path
     ratio = laplace_ratio(scene, s, 0.25)
     print(f"\nwater drop R = 10 l0: max KE / E0 = {ke:.4f}, p_int / (sigma/R) = {ratio:.4f}")
     assert ke < 0.01
-    assert abs(ratio - 1.0) < 0.10, ratio
+    assert abs(ratio - 1.0) < 0.20, ratio
 
 
 def test_elliptic_drop_of_water_oscillates_about_the_circle_as_a_liquid(tmp_path_factory):
     """The droplet scene's defaults (csf, nu = 1e-6), aspect 1.15 at R = 10 l0 for 0.3 s (2.8
     periods): a damped cosine fitted to the deformation oscillates about the circle, its mean
-    within 10 % of its amplitude (measured -0.0062 against 0.14: a liquid; the pair potential of
-    FINDINGS_spp_drop.md held 85-94 % of the initial deformation, an elastic solid), with
-    omega_0^2 within 25 % of 6 sigma / (rho R^3) (measured -13.8 %, -12.5 % at R = 30 l0; the
-    calibration's +-8 % spread on top; the issue's 5 % is not reached, FINDINGS_csf_drop.md)."""
+    within 10 % of its amplitude (measured -0.0031 against 0.13: a liquid; the pair potential of
+    FINDINGS_spp_drop.md held 85-94 % of the initial deformation, an elastic solid), decaying,
+    with omega_0^2 within 25 % of 6 sigma / (rho R^3) (measured +15.8 %, the same first-order
+    error as the Laplace pressure's +14.8 % at this R, so 1.6x)."""
     scene, s = run_droplet(tmp_path_factory, "water_ellipse10", shape="ellipse", aspect=1.15, l0=5e-3 / 10,
                            t_end=0.3)
     t, D = s["t"], s["deformation"]
@@ -291,6 +333,7 @@ def test_elliptic_drop_of_water_oscillates_about_the_circle_as_a_liquid(tmp_path
           f"amplitude {A:.4f}")
     assert np.sqrt(np.mean((f(t, A, g, w, ph, C) - D) ** 2)) < 0.1 * abs(A)  # it is a damped cosine
     assert abs(C) < 0.1 * abs(A), (C, A)
+    assert g > 0, g
     assert abs(ratio - 1.0) < 0.25, ratio
 
 

@@ -88,7 +88,8 @@ class Solver:
             tn = self.num.tension
             self.surface_tension = SurfaceTension(self.state.count, c, self.phys.sigma, self.num.radii.re_st,
                                                   self.num.l0, self.wk, model=tn.model, re_csf=tn.re_csf,
-                                                  re_csf_smooth=tn.re_csf_smooth, lattice=self.num.radii.lattice)
+                                                  re_csf_smooth=tn.re_csf_smooth, csf_curvature=tn.csf_curvature,
+                                                  lattice=self.num.radii.lattice)
         self.last = StepStats()
         self._budget = ti.field(ti.f64, 4)  # EnergyBudget's four figures, summed on the device
         self.surface_prev = ti.field(ti.i32, self.state.count)  # last step's flags, for the flip count

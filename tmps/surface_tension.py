@@ -4,14 +4,15 @@ chord  the paper's (III.2, eqs. 8 to 14; after Himeno and Watanabe 1999), the
        default: a force on each outer-layer particle toward the chord
        midpoint of its two farthest outer partners, spread beneath it.
 csf    the continuum surface force (Brackbill, Kothe and Zemach 1992) on the
-       particles' colour field, with Morris's (2000) normalised curvature:
+       particles' colour field (in the particle form of Morris 2000):
        F_i = sigma kappa_i grad C_i A0 / chi, a force density spread over the
        band where grad C != 0 (about re_csf deep), along the colour gradient,
-       with the band's curvature averaged over re_csf_smooth.  chi
-       (``csf_calibration``) makes the force on a lattice-cut circle total
-       2 pi sigma, as it must: the particles see only the inner half of the
-       colour jump (chi ~ 0.49 for the band integral alone) and the
-       divergence of the faceted surface's normals reads kappa about 1.5 / R.
+       with kappa the divergence of the band's unit normals (kernel-gradient
+       corrected, Bonet and Lok 1999; or Morris's scalar normalisation,
+       ``csf_curvature``) averaged over re_csf_smooth.  chi
+       (``csf_calibration``) is the band integral of the colour gradient per
+       perimeter (0.49: the particles see only the inner half of the colour
+       jump), taken on circles cut from the lattice.
        It is the model that holds a drop of water together at water's
        viscosity (benchmarks/results/free_surface/FINDINGS_csf_drop.md), with
        dt at most an eighth of the capillary limit (``capillary_factor``).
@@ -79,7 +80,8 @@ class SurfaceTension:
 
     def __init__(self, count: int, const: Constants, sigma: float, re_st: float, l0: float, weight: int, *,
                  spread_radius: float | None = None, r_cone: float | None = None, model: str = "chord",
-                 re_csf: float = 4.0, re_csf_smooth: float = 4.0, lattice: str = "staggered"):
+                 re_csf: float = 4.0, re_csf_smooth: float = 4.0, csf_curvature: str = "corrected",
+                 lattice: str = "staggered"):
         """sigma (N/m), re_st (l0, partner search radius), l0 (m); the rest from ``const``.
 
         model: chord or csf; re_csf, re_csf_smooth (l0): the csf model's colour-kernel support and
@@ -110,7 +112,8 @@ class SurfaceTension:
             if max(self.h_csf, self.h_smooth) > const.r_list:
                 raise ValueError("re_csf and re_csf_smooth must not exceed the neighbour-list radius")
             self.area = const.cell_area  # m^2, A0
-            self.chi = csf_calibration(lattice, re_csf, re_csf_smooth)
+            self.corrected = int(csf_curvature == "corrected")
+            self.chi = csf_calibration(lattice, re_csf, re_csf_smooth, bool(self.corrected))
             self.grad_c = ti.Vector.field(2, real, count)
             self.kappa = ti.field(real, count)
             self.kappa_s = ti.field(real, count)
@@ -134,7 +137,7 @@ class SurfaceTension:
         force = rho A0 acc, normal = the colour field's outward unit normal (0 off the band)."""
         kst.csf_colour_gradient(s.pos, s.kind, nl.start, nl.nbr, self.h_csf, self.area, G_MIN / self.h_csf,
                                 self.grad_c, self.normal)
-        kst.csf_curvature(s.pos, s.kind, nl.start, nl.nbr, self.h_csf, self.normal, self.kappa)
+        kst.csf_curvature(s.pos, s.kind, nl.start, nl.nbr, self.h_csf, self.corrected, self.normal, self.kappa)
         kst.csf_force(s.pos, s.kind, nl.start, nl.nbr, self.h_smooth,
                       self.sigma * self.area / (self.chi * self.particle_mass), self.grad_c, self.normal,
                       self.kappa, self.kappa_s, self.acc)
@@ -149,9 +152,11 @@ class SurfaceTension:
                 "normal": self.normal.to_numpy().astype(np.float64)}
 
 
-def csf_force_on_lattice(pts: np.ndarray, area: float, h: float, h_smooth: float) -> np.ndarray:
-    """The csf force per unit sigma (dimensionless: kappa grad C A0) on fluid particles at ``pts`` (numpy twin of
-    kernels.surface_tension.csf_*, chi = 1; lengths in any one unit): (N, 2)."""
+def csf_force_on_lattice(pts: np.ndarray, area: float, h: float, h_smooth: float,
+                         corrected: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The csf force per unit sigma (dimensionless: kappa grad C A0) on fluid particles at ``pts``, and
+    A0 |grad C| (numpy twin of kernels.surface_tension.csf_*, chi = 1; lengths in any one unit):
+    (N, 2) and (N,)."""
     from scipy.spatial import cKDTree
 
     pairs = cKDTree(pts).query_pairs(max(h, h_smooth), output_type="ndarray")
@@ -168,24 +173,40 @@ def csf_force_on_lattice(pts: np.ndarray, area: float, h: float, h_smooth: float
     band = gn > G_MIN / h
     normal = np.where(band[:, None], -grad_c / np.where(gn > 0, gn, 1.0)[:, None], 0.0)
     use = band[i] & band[j]
-    num, den = np.zeros(n), np.zeros(n)
-    np.add.at(num, i[use], np.sum((normal[j] - normal[i])[use] * gw[use], axis=1))
-    np.add.at(den, i[use], np.sum(-x_ji[use] * gw[use], axis=1))
-    kappa = np.where(band & (den > 0), 2.0 * num / np.where(den > 0, den, 1.0), 0.0)
+    a, b = np.zeros((n, 2, 2)), np.zeros((n, 2, 2))
+    np.add.at(a, i[use], np.einsum("ka,kb->kab", gw[use], -x_ji[use]))
+    np.add.at(b, i[use], np.einsum("ka,kb->kab", gw[use], (normal[j] - normal[i])[use]))
+    kappa = np.zeros(n)
+    if corrected:
+        scale = 0.5 * (a[:, 0, 0] + a[:, 1, 1])
+        ok = band & (np.abs(np.linalg.det(a)) > kst.DET_MIN * scale * scale)
+        grad_n = np.linalg.solve(a[ok], b[ok])
+        kappa[ok] = grad_n[:, 0, 0] + grad_n[:, 1, 1]
+    else:
+        den = a[:, 0, 0] + a[:, 1, 1]
+        ok = band & (den > 0)
+        kappa[ok] = 2.0 * (b[ok, 0, 0] + b[ok, 1, 1]) / den[ok]
     qs = r / h_smooth if h_smooth > 0 else np.full_like(r, np.inf)
     ws = np.where(use & (qs < 1.0), (1.0 - qs) ** 4 * (1.0 + 4.0 * qs), 0.0) * gn[j]
     top, bottom = kappa * gn, gn.copy()
     np.add.at(top, i, ws * kappa[j])
     np.add.at(bottom, i, ws)
     kappa_s = np.where(band, top / np.where(band, bottom, 1.0), 0.0)
-    return (kappa_s * area)[:, None] * grad_c
+    return (kappa_s * area)[:, None] * grad_c, area * gn
 
 
 @functools.lru_cache(maxsize=None)
-def csf_calibration(lattice: str, re_csf: float, re_csf_smooth: float) -> float:
-    """chi: the inward csf force (chi = 1) on circles cut from the lattice, per 2 pi sigma, averaged over
-    the radii CALIBRATION_RADII (l0; lengths in l0, chi is dimensionless).  With the force divided by chi
-    a drop's total surface force is 2 pi sigma, whatever the radius (the Laplace pressure sigma / R)."""
+def csf_calibration(lattice: str, re_csf: float, re_csf_smooth: float, corrected: bool = True) -> float:
+    """chi, averaged over circles cut from the lattice with the radii CALIBRATION_RADII (l0; lengths in
+    l0, chi is dimensionless).
+
+    corrected: chi = sum A0 |grad C| / (2 pi R_eq), the band integral of the colour gradient per
+    perimeter (about 0.49: the particles see the inner half of the colour jump); the corrected
+    curvature reads kappa R = 1.03-1.13 on drops whose surface has relaxed, while on the faceted
+    lattice cut it reads 1.2-1.4, so only the band integral is taken from the lattice.
+    Morris: chi = the inward force (chi = 1) per 2 pi sigma, which folds the scalar
+    normalisation's bias on the faceted cut (kappa R about 1.5) into chi; on relaxed drops the
+    force is then about 10 % weak (FINDINGS_csf_drop.md)."""
     from . import geometry
 
     area = geometry.cell_area(lattice, 1.0)
@@ -195,8 +216,11 @@ def csf_calibration(lattice: str, re_csf: float, re_csf_smooth: float) -> float:
     ratios = []
     for radius in CALIBRATION_RADII:
         pts = lat[np.sum(lat**2, axis=1) <= radius**2]
-        f = csf_force_on_lattice(pts, area, re_csf, re_csf_smooth)
-        rr = np.linalg.norm(pts, axis=1)
-        inward = -np.sum(f * pts, axis=1) / np.where(rr > 0, rr, 1.0)
-        ratios.append(np.sum(inward) / (2.0 * np.pi))
+        f, band = csf_force_on_lattice(pts, area, re_csf, re_csf_smooth, corrected)
+        if corrected:
+            ratios.append(np.sum(band) / (2.0 * np.pi * np.sqrt(len(pts) * area / np.pi)))
+        else:
+            rr = np.linalg.norm(pts, axis=1)
+            inward = -np.sum(f * pts, axis=1) / np.where(rr > 0, rr, 1.0)
+            ratios.append(np.sum(inward) / (2.0 * np.pi))
     return float(np.mean(ratios))

@@ -58,6 +58,7 @@ from .weight import w
 
 from ..kinds import DEACTIVATED, FLUID, WALL
 COS_CONE = 0.7071067811865476  # cos 45 deg: half-angle of the outer-layer scan cone
+DET_MIN = 1.0e-3  # csf: the correction matrix of a stencil with det A below this times (tr A / 2)^2 is singular: kappa = 0
 
 
 @ti.func
@@ -270,14 +271,18 @@ def csf_colour_gradient(pos: ti.template(), kind: ti.template(), start: ti.templ
 
 @ti.kernel
 def csf_curvature(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(), h: float,
-                  normal: ti.template(), kappa: ti.template()):
-    """kappa_i = div n (1/m) over the neighbours with a normal, normalised by the same sum of div x / 2
-    (Morris 2000, eq. 21); 0 where i has no normal."""
+                  corrected: ti.template(), normal: ti.template(), kappa: ti.template()):
+    """kappa_i = div n (1/m) over the neighbours with a normal; 0 where i has no normal.
+
+    corrected = 1: the trace of grad n = A^-1 B, A = sum_j grad_i W (x_j - x_i)^T, B = sum_j grad_i W
+    (n_j - n_i)^T (the kernel-gradient correction of Bonet and Lok 1999), exact for a linear n
+    on any truncated stencil; corrected = 0: 2 sum_j (n_j - n_i) . grad_i W / sum_j (x_j - x_i) . grad_i W
+    (Morris 2000, eq. 21), a scalar normalisation."""
     for i in pos:
         kap = 0.0
         if kind[i] == FLUID and normal[i].norm() > 0.0:
-            num = 0.0
-            den = 0.0
+            a = ti.Matrix.zero(float, 2, 2)
+            b = ti.Matrix.zero(float, 2, 2)
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
                 if kind[j] == FLUID and normal[j].norm() > 0.0:
@@ -285,10 +290,18 @@ def csf_curvature(pos: ti.template(), kind: ti.template(), start: ti.template(),
                     r = x_ji.norm()
                     if r > 0.0:
                         gw = (dw_csf(r, h) / r) * x_ji
-                        num += (normal[j] - normal[i]).dot(gw)
-                        den += (pos[j] - pos[i]).dot(gw)
-            if den > 0.0:
-                kap = 2.0 * num / den
+                        a += gw.outer_product(-x_ji)
+                        b += gw.outer_product(normal[j] - normal[i])
+            if ti.static(corrected):
+                det = a.determinant()
+                scale = 0.5 * (a[0, 0] + a[1, 1])
+                if ti.abs(det) > DET_MIN * scale * scale:
+                    g = a.inverse() @ b
+                    kap = g[0, 0] + g[1, 1]
+            else:
+                den = a[0, 0] + a[1, 1]
+                if den > 0.0:
+                    kap = 2.0 * (b[0, 0] + b[1, 1]) / den
         kappa[i] = kap
 
 
