@@ -171,4 +171,7 @@ def build(p):
                    "mode2_damping_rate_1_s": 4.0 * p.nu / R**2}  # 2 n (n - 1) nu / R^2 (Lamb 1932, 2D)
     return make_scene(NAME, vars(p), particles, domain=domain, observables=observables,
                       exact_pressure=exact_pressure, u_ref=u_ref, predictions=predictions,
-                      error_metric=error_metric, info={"semi_axes": [ax, ay], "centre": [xc, yc]})
+                      error_metric=error_metric,
+                      info={"semi_axes": [ax, ay], "centre": [xc, yc],
+                            # frames: 0 to 2 sigma/R rounded up to 5 Pa (30 Pa for water at R = 5 mm)
+                            "p_range_pa": [0.0, float(5.0 * np.ceil(2.0 * sigma / R / 5.0)) if sigma > 0 else 100.0]})

@@ -785,3 +785,21 @@ def test_vorticity_sheet_panels_share_the_colour_bar_range(tmp_path):
         centre = img[(r0 + r1) // 2, (c0 + c1) // 2]
         depth.append(np.abs(255 - centre).sum())  # distance from white, the colour of 0
     assert depth[0] > 3 * depth[1]
+
+
+def test_frames_take_the_scenes_own_pressure_range_unless_one_is_given():
+    """A scene may name its frames' pressure range (manifest info.p_range_pa): the droplet names
+    0 to 2 sigma/R rounded up to 5 Pa (30 Pa for water at R = 5 mm, whose Laplace pressure is
+    14.55 Pa, against the default 0-100 Pa that drew it in one shade); scenes that name none get
+    0-100 Pa; --p-range still overrides both."""
+    from tmps.render.command import DEFAULT_P_RANGE, frame_options, scene_p_range
+    from tmps.scene import load_scene
+
+    scene = load_scene(Path(__file__).resolve().parents[1] / "scenes" / "droplet.py", overrides={})
+    assert scene.info["p_range_pa"] == [0.0, 30.0]
+    assert scene_p_range({"info": scene.info}) == (0.0, 30.0)
+    assert scene_p_range({"info": {"semi_axes": [1, 1]}}) == DEFAULT_P_RANGE == (0.0, 100.0)
+    args = parse(["RUN"])
+    assert args.p_range is None and frame_options(args).p_range == DEFAULT_P_RANGE
+    args = parse(["RUN", "--p-range=-10,50"])
+    assert frame_options(args).p_range == (-10.0, 50.0)

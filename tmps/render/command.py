@@ -29,6 +29,7 @@ from . import video
 from .video import VideoFallbackWarning
 
 PROG = "tmps render"
+DEFAULT_P_RANGE = (0.0, 100.0)  # Pa, for scenes that name no range of their own
 
 
 class RenderError(Exception):
@@ -132,8 +133,10 @@ def add_render_arguments(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--streamlines", action="store_true",
                    help="draw streamlines of the PIV window field (matplotlib streamplot; empty windows masked) "
                         "on velocity and vorticity frames")
-    p.add_argument("--p-range", type=_float_pair, default=(0.0, 100.0), metavar="PMIN,PMAX",
-                   help="pressure (Pa) at the colour map's ends, default 0,100; use --p-range=-10,100 for negatives")
+    p.add_argument("--p-range", type=_float_pair, metavar="PMIN,PMAX",
+                   help="pressure (Pa) at the colour map's ends; default the scene's own range where it names one "
+                        "(its manifest's info.p_range_pa: the droplet's is 0 to 2 sigma/R), else 0,100; use "
+                        "--p-range=-10,100 for negatives")
     p.add_argument("--speed-range", type=_float_pair, metavar="VMIN,VMAX",
                    help="speed (m/s) at the colour map's ends (default: 0 to a round top speed of the frames)")
     p.add_argument("--cmap", default="jet", help="pressure colour map (matplotlib name, default jet)")
@@ -271,6 +274,12 @@ def _writes_piv(args: argparse.Namespace) -> bool:
     return args.piv_format != "none"
 
 
+def scene_p_range(manifest: dict) -> tuple[float, float]:
+    """The pressure range (Pa) a scene names for its frames (manifest info.p_range_pa), else 0 to 100 Pa."""
+    named = (manifest.get("info") or {}).get("p_range_pa")
+    return (float(named[0]), float(named[1])) if named else DEFAULT_P_RANGE
+
+
 def frame_options(args: argparse.Namespace) -> FrameOptions:
     """Build the FrameOptions the arguments ask for; unknown colour map names raise here, before any drawing."""
     for name in (args.cmap, args.speed_cmap):
@@ -279,7 +288,7 @@ def frame_options(args: argparse.Namespace) -> FrameOptions:
     if args.average is not None and args.field != "smooth":
         raise RenderError(f"--average {args.average:g} needs --field smooth (time means are drawn only "
                           "in the smooth view)")
-    return FrameOptions(size=args.size, p_range=tuple(args.p_range), pressure_cmap=args.cmap,
+    return FrameOptions(size=args.size, p_range=tuple(args.p_range or DEFAULT_P_RANGE), pressure_cmap=args.cmap,
                         speed_range=tuple(args.speed_range) if args.speed_range else None,
                         vorticity_range=args.vorticity_range,
                         speed_cmap=args.speed_cmap, layers=frozenset(LAYERS) - hidden,
@@ -501,6 +510,8 @@ def _run(args: argparse.Namespace) -> int:
     if not run_dir.is_dir():
         raise RenderError(f"run directory not found: {run_dir}")
     manifest = load_manifest(run_dir)
+    if args.p_range is None:
+        args.p_range = scene_p_range(manifest)
     snaps = list_snapshots(run_dir)
     times = snapshot_times(snaps)
     plan = make_plan(args, times)
