@@ -31,7 +31,7 @@ the two [our reading, tmps] choices (the outer-layer filter, the spreading of
 the force beneath the surface) are documented in
 ``tmps/kernels/surface_tension.py``.
 
-Stability (measured on scenes/droplet.py, zero gravity): the model needs a
+Stability of chord (measured on scenes/droplet.py, zero gravity): it needs a
 grid-scale Ohnesorge number Oh_l0 = nu sqrt(rho / (sigma l0)) of about 0.4
 (stable at 0.37 to 0.52, kinetic energy growing at 0.26 and below); with
 water's viscosity (Oh_l0 = 0.005 at l0 = 0.5 mm) the surface layer of a free
@@ -134,7 +134,8 @@ class SurfaceTension:
 
     def _compute_csf(self, s: ParticleState, nl: NeighbourList) -> None:
         """acc_i = sigma kappa_s_i grad C_i A0 / (chi rho A0) (Brackbill et al. 1992; Morris 2000);
-        force = rho A0 acc, normal = the colour field's outward unit normal (0 off the band)."""
+        normal = the colour field's outward unit normal (0 off the band); force, partners and outer
+        are chord's and stay as allocated (zero)."""
         kst.csf_colour_gradient(s.pos, s.kind, nl.start, nl.nbr, self.h_csf, self.area, G_MIN / self.h_csf,
                                 self.grad_c, self.normal)
         kst.csf_curvature(s.pos, s.kind, nl.start, nl.nbr, self.h_csf, self.corrected, self.normal, self.kappa)
@@ -144,7 +145,7 @@ class SurfaceTension:
 
     def host(self) -> dict[str, np.ndarray]:
         """numpy copies of the last call: force (N, 2) N/m, acc (N, 2) m/s^2, partners (N,),
-        outer (N,) bool, normal (N, 2)."""
+        outer (N,) bool, normal (N, 2); with csf only acc and normal are written."""
         return {"force": self.force.to_numpy().astype(np.float64),
                 "acc": self.acc.to_numpy().astype(np.float64),
                 "partners": self.partners.to_numpy(),
