@@ -206,32 +206,26 @@ def wall_neumann_rhs(pos: ti.template(), vel: ti.template(), kind: ti.template()
     """wall = neumann, fluid rows: n = the unit vector toward i's wall and dummy neighbours
     (sum of x_ij w / r; 0 without any), grad_w_i = G_i = ``wall_gradient`` (kept for
     ``wall_pressure_from_fluid``), and b_i += sum over wall neighbours j of c w_ij G_i . x_ij
-    (module docstring)."""
+    = G_i . sum_j c w_ij x_ij, one walk of the list (module docstring)."""
     for i in pos:
         nv = ti.Vector([0.0, 0.0])
         gp = ti.Vector([0.0, 0.0])
         if kind[i] == FLUID:
+            moment = ti.Vector([0.0, 0.0], dt=ti.f64)  # sum over wall neighbours of c w_ij x_ij (m)
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
                 if kind[j] == WALL or kind[j] == DUMMY:
                     x_ij = pos[j] - pos[i]
                     r_ij = x_ij.norm()
                     if r_ij < re and r_ij > 0.0:
-                        nv += x_ij * w(r_ij, re, wk) / r_ij
-            beside_wall = nv.norm() > 0.0
-            if beside_wall:
+                        w_ij = w(r_ij, re, wk)
+                        nv += x_ij * w_ij / r_ij
+                        if kind[j] == WALL:
+                            moment += c_lap * ti.cast(w_ij, ti.f64) * ti.cast(x_ij, ti.f64)
+            if nv.norm() > 0.0:
                 nv = nv / nv.norm()
             gp = wall_gradient(vel[i], nv, rho_dt, rho_g)
-            if beside_wall:
-                e = ti.cast(0.0, ti.f64)
-                for k in range(start[i], start[i + 1]):
-                    j = nbr[k]
-                    if kind[j] == WALL:
-                        x_ij = pos[j] - pos[i]
-                        r_ij = x_ij.norm()
-                        if r_ij < re:
-                            e += c_lap * ti.cast(w(r_ij, re, wk), ti.f64) * ti.cast(gp.dot(x_ij), ti.f64)
-                b[i] += e
+            b[i] += ti.cast(gp, ti.f64).dot(moment)  # 0 away from the walls
         grad_w[i] = gp
 
 
