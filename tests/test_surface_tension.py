@@ -276,20 +276,13 @@ def test_csf_calibration_is_the_band_integral_and_spreads_little_over_lattice_ci
     from tmps import surface_tension as tst
 
     for lattice in ("staggered", "square"):
-        pts0 = geo.lattice_points(lattice, 1.0, (-47, -47), (47, 47))
-        pts0 = pts0 - pts0[np.argmin(np.sum(pts0**2, axis=1))]
-        area = geo.cell_area(lattice, 1.0)
         chi_c = tst.csf_calibration(lattice, 4.0, 4.0, True)
         chi_m = tst.csf_calibration(lattice, 4.0, 4.0, False)
         assert 0.45 < chi_c < 0.52, chi_c
-        for radius in tst.CALIBRATION_RADII:
-            pts = pts0[np.sum(pts0**2, axis=1) <= radius**2]
-            r_eq = np.sqrt(len(pts) * area / np.pi)
-            _, band = csf_force_on_lattice(pts, area, 4.0, 4.0, True)
-            assert abs(np.sum(band) / (2 * np.pi * r_eq) / chi_c - 1.0) < 0.03, (lattice, radius)
-            f, _ = csf_force_on_lattice(pts, area, 4.0, 4.0, False)
-            rr = np.linalg.norm(pts, axis=1)
-            inward = np.sum(-np.sum(f * pts, axis=1) / np.where(rr > 0, rr, 1.0)) / (2 * np.pi)
+        per_circle = zip(tst.CALIBRATION_RADII, tst.csf_circle_ratios(lattice, 4.0, 4.0, True),
+                         tst.csf_circle_ratios(lattice, 4.0, 4.0, False))
+        for radius, band, inward in per_circle:
+            assert abs(band / chi_c - 1.0) < 0.03, (lattice, radius, band / chi_c)
             assert abs(inward / chi_m - 1.0) < 0.10, (lattice, radius, inward / chi_m)
 
 

@@ -196,10 +196,8 @@ def csf_force_on_lattice(pts: np.ndarray, area: float, h: float, h_smooth: float
     return (kappa_s * area)[:, None] * grad_c, area * gn
 
 
-@functools.lru_cache(maxsize=None)
 def csf_calibration(lattice: str, re_csf: float, re_csf_smooth: float, corrected: bool = True) -> float:
-    """chi, averaged over circles cut from the lattice with the radii CALIBRATION_RADII (l0; lengths in
-    l0, chi is dimensionless).
+    """chi: the mean of ``csf_circle_ratios`` over the circles cut from the lattice (dimensionless).
 
     corrected: chi = sum A0 |grad C| / (2 pi R_eq), the band integral of the colour gradient per
     perimeter (about 0.49: the particles see the inner half of the colour jump); the corrected
@@ -208,6 +206,14 @@ def csf_calibration(lattice: str, re_csf: float, re_csf_smooth: float, corrected
     Morris: chi = the inward force (chi = 1) per 2 pi sigma, which folds the scalar
     normalisation's bias on the faceted cut (kappa R about 1.5) into chi; on relaxed drops the
     force is then about 10 % weak (FINDINGS_csf_drop.md)."""
+    return float(np.mean(csf_circle_ratios(lattice, re_csf, re_csf_smooth, corrected)))
+
+
+@functools.lru_cache(maxsize=None)
+def csf_circle_ratios(lattice: str, re_csf: float, re_csf_smooth: float, corrected: bool = True) -> tuple[float, ...]:
+    """For each circle of radius CALIBRATION_RADII (l0) cut from the lattice (lengths in l0): its band
+    integral sum A0 |grad C| / (2 pi R_eq) (corrected), or its inward csf force with chi = 1 per
+    2 pi sigma (morris).  ``csf_calibration`` is their mean."""
     from . import geometry
 
     area = geometry.cell_area(lattice, 1.0)
@@ -219,9 +225,9 @@ def csf_calibration(lattice: str, re_csf: float, re_csf_smooth: float, corrected
         pts = lat[np.sum(lat**2, axis=1) <= radius**2]
         f, band = csf_force_on_lattice(pts, area, re_csf, re_csf_smooth, corrected)
         if corrected:
-            ratios.append(np.sum(band) / (2.0 * np.pi * np.sqrt(len(pts) * area / np.pi)))
+            ratios.append(float(np.sum(band) / (2.0 * np.pi * np.sqrt(len(pts) * area / np.pi))))
         else:
             rr = np.linalg.norm(pts, axis=1)
             inward = -np.sum(f * pts, axis=1) / np.where(rr > 0, rr, 1.0)
-            ratios.append(np.sum(inward) / (2.0 * np.pi))
-    return float(np.mean(ratios))
+            ratios.append(float(np.sum(inward) / (2.0 * np.pi)))
+    return tuple(ratios)

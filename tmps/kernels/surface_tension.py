@@ -58,7 +58,8 @@ from .weight import w
 
 from ..kinds import DEACTIVATED, FLUID, WALL
 COS_CONE = 0.7071067811865476  # cos 45 deg: half-angle of the outer-layer scan cone
-DET_MIN = 1.0e-3  # csf: the correction matrix of a stencil with det A below this times (tr A / 2)^2 is singular: kappa = 0
+# csf: a correction matrix A with |det A| below DET_MIN (tr A / 2)^2 is singular, and kappa = 0 there
+DET_MIN = 1.0e-3
 
 
 @ti.func
