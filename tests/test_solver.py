@@ -46,12 +46,15 @@ def test_pressure_matrix_is_symmetric():
     assert asym <= 1e-12 * abs(A).max()
 
 
-PRECONDS = pytest.mark.parametrize("precond", ["jacobi", "ssor"])
+# the three serial solvers: Jacobi, SSOR, and SSOR deflated by cell aggregates (the default)
+SOLVERS = {"jacobi": dict(precond="jacobi"), "ssor": dict(precond="ssor", deflation=False),
+           "deflated": dict(precond="ssor", deflation=True)}
+PRECONDS = pytest.mark.parametrize("precond", list(SOLVERS))
 
 
 @PRECONDS
 def test_cg_matches_spsolve_to_1e8(precond):
-    solver = stepped_solver(small_tank(cg_tol=1e-12, precond=precond))
+    solver = stepped_solver(small_tank(cg_tol=1e-12, **SOLVERS[precond]))
     A, b, unk = unknown_system(solver)
     x_ref = spla.spsolve(A, b)
     x = solver.pressure.p_solve.to_numpy()[unk]
@@ -61,7 +64,7 @@ def test_cg_matches_spsolve_to_1e8(precond):
 
 @PRECONDS
 def test_cg_reports_iterations_and_true_residual(precond):
-    solver = stepped_solver(small_tank(cg_tol=1e-6, precond=precond))
+    solver = stepped_solver(small_tank(cg_tol=1e-6, **SOLVERS[precond]))
     A, b, unk = unknown_system(solver)
     x = solver.pressure.p_solve.to_numpy()[unk]
     true_res = np.linalg.norm(b - A @ x) / np.linalg.norm(b)
@@ -72,7 +75,7 @@ def test_cg_reports_iterations_and_true_residual(precond):
 
 @PRECONDS
 def test_cg_stops_at_iteration_cap(precond):
-    solver = stepped_solver(small_tank(cg_tol=1e-14, cg_max_iter=5, precond=precond), steps=1)
+    solver = stepped_solver(small_tank(cg_tol=1e-14, cg_max_iter=5, **SOLVERS[precond]), steps=1)
     assert solver.last.cg_iterations == 5
     assert solver.last.cg_residual > 1e-14
 
@@ -80,7 +83,7 @@ def test_cg_stops_at_iteration_cap(precond):
 def test_ssor_and_jacobi_reach_the_same_solution():
     """Both preconditioners solve the same system to the same x within the tolerance."""
     ref = stepped_solver(small_tank(cg_tol=1e-12, precond="jacobi"), steps=1)
-    other = stepped_solver(small_tank(cg_tol=1e-12, precond="ssor"), steps=1)
+    other = stepped_solver(small_tank(cg_tol=1e-12, precond="ssor", deflation=False), steps=1)
     x_ref, x = ref.pressure.p_solve.to_numpy(), other.pressure.p_solve.to_numpy()
     # two different iterations (measured 70 jacobi, 30 ssor): fails if precond=ssor fell back to jacobi
     assert ref.last.cg_iterations != other.last.cg_iterations
@@ -88,6 +91,54 @@ def test_ssor_and_jacobi_reach_the_same_solution():
     # measured 2.2e-14.  Limit: the tolerance both solves were asked for (cg_tol = 1e-12),
     # 45x the measured value
     assert np.linalg.norm(x - x_ref) <= 1e-12 * np.linalg.norm(x_ref)
+
+
+def test_deflation_coarse_matrix_is_z_transpose_a_z():
+    """The deflated solve's coarse space (kernels/linsolve_deflated.py): every unknown lies in one
+    cell aggregate of side r_lap (no other row in one), A Z as stored equals the host's A Z, the
+    factored band is the Cholesky factor of Z^T A Z, and the coarse cells were used (info[4])."""
+    import scipy.sparse as sp
+
+    solver = stepped_solver(small_tank(cg_tol=1e-6), steps=2)
+    ps = solver.pressure
+    assert ps.deflated and ps.info.to_numpy()[4] > 0
+    A, _ = ps.scipy()
+    unk = ps.unknowns(solver.state)
+    agg = ps.coarse_agg.to_numpy()
+    assert np.all(agg[unk] >= 0) and np.all(agg[~unk] == -1)
+    m = int(ps.info.to_numpy()[4])
+    assert agg.max() + 1 == m and len(np.unique(agg[unk])) == m  # no empty aggregate
+    rows = np.flatnonzero(unk)
+    Z = sp.csr_matrix((np.ones(len(rows)), (rows, agg[rows])), shape=(A.shape[0], m))
+    AZ = (A @ Z).toarray()
+    n_slots, cols, vals = ps.coarse_az_n.to_numpy(), ps.coarse_az_col.to_numpy(), ps.coarse_az_val.to_numpy()
+    stored = np.zeros_like(AZ)
+    for i in rows:
+        stored[i, cols[i, :n_slots[i]]] = vals[i, :n_slots[i]]
+    assert np.abs(stored - AZ).max() <= 1e-12 * np.abs(AZ).max()
+    E = Z.T @ AZ
+    bw = int(ps.info.to_numpy()[5])
+    band = ps.coarse_band.to_numpy()[:m, :bw + 1]
+    L = np.zeros((m, m))
+    for k in range(bw + 1):
+        L[np.arange(k, m), np.arange(0, m - k)] = band[k:, k]
+    assert np.abs(L @ L.T - E).max() <= 1e-10 * np.abs(E).max()
+
+
+def test_deflation_cuts_the_iterations_and_keeps_the_solution():
+    """Deflation removes the coarse, slow error from the SSOR CG: on the small tank's second
+    step (600 unknowns) it needs under 2/3 of the iterations of SSOR alone (measured 12 against
+    23; the gain grows with the size: 9 against 53 on the paper preset's 17,900 unknowns) for the
+    same solution within the tolerance."""
+    tol = 1e-8
+    plain = stepped_solver(small_tank(cg_tol=tol, deflation=False))
+    defl = stepped_solver(small_tank(cg_tol=tol, deflation=True))
+    assert defl.last.cg_residual <= tol
+    assert defl.last.cg_iterations < 2 / 3 * plain.last.cg_iterations
+    # both solved the same system (same first step to within the tolerance): solutions within
+    # a few tol of each other (the error follows the residual here, the scipy test above)
+    x_a, x_b = plain.pressure.p_solve.to_numpy(), defl.pressure.p_solve.to_numpy()
+    assert np.linalg.norm(x_a - x_b) <= 100 * tol * np.linalg.norm(x_a)
 
 
 @pytest.mark.parametrize("tol", [1e-6, 1e-12])

@@ -27,6 +27,7 @@ class Constants:
     r_visc: float  # m, viscosity Laplacian radius
     r_list: float  # m, neighbour-list radius = (re_max + skin) l0
     r_col: float  # m, collision distance
+    r_coarse: float  # m, side of the pressure solve's coarse cells (deflation) = max(deflation_cell, re_lap) l0
     skin: float  # m, Verlet skin of the neighbour list
     n0_pnd: float  # n0 at r_pnd: reference of the source term and the density surface rule
     n0_grad: float  # n0 at r_grad: normalises the velocity divergence
@@ -54,6 +55,7 @@ class Constants:
         return cls(
             r_pnd=pnd.re, r_grad=grad.re, r_lap=lap.re, r_visc=visc.re,
             r_list=(num.re_max + r.skin) * l0, r_col=num.collision.distance * l0, skin=r.skin * l0,
+            r_coarse=max(num.solver.deflation_cell, r.re_lap) * l0,
             n0_pnd=pnd.n0, n0_grad=grad.n0, n0_lap=lap.n0,
             n0_grad_force=lattice_constants(r.lattice, l0, r.re_grad, r.gradient_weight).n0,
             c_lap=2 * DIM / (lap.lam * lap.n0),

@@ -161,6 +161,11 @@ COMMON: dict[str, Param] = {
     "precond": Param("ssor", "", "CG preconditioner: ssor (symmetric SOR, Eisenstat's trick; measured 1.6x "
                      "faster per solve than jacobi at 11k particles) or jacobi (diagonal)", choices=("ssor", "jacobi")),
     "omega": Param(1.4, "", "SSOR relaxation factor", (0.1, 1.99)),
+    "deflation": Param(True, "", "deflate the SSOR CG with a coarse space of cell aggregates "
+                       "(kernels/linsolve_deflated.py; the serial SSOR solve only: jacobi and the parallel path "
+                       "run without it)"),
+    "deflation_cell": Param(0.0, "l0", "side of the deflation's coarse cells, at least re_lap; 0 = re_lap",
+                            (0.0, 100.0)),
     "cg_path": Param("auto", "", "how the CG runs: serial = one serialized kernel (fastest on a few CPU cores), "
                      "parallel = parallel kernels with fixed-order reductions and the Jacobi preconditioner "
                      "(kernels/linsolve_parallel.py), auto = serial on the CPU, parallel on a GPU",
@@ -341,9 +346,11 @@ class LinearSolver:
     cg_tol: float
     cg_max_iter: int
     cg_path: str = "auto"  # auto, serial or parallel
+    deflation: bool = True  # coarse space of cell aggregates (SSOR, serial path)
+    deflation_cell: float = 0.0  # l0, side of the coarse cells; 0 = re_lap
 
     FROM = {"precond": "precond", "omega": "omega", "cg_tol": "cg_tol", "cg_max_iter": "cg_max_iter",
-            "cg_path": "cg_path"}
+            "cg_path": "cg_path", "deflation": "deflation", "deflation_cell": "deflation_cell"}
 
 
 @dataclass(frozen=True)

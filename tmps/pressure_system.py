@@ -28,7 +28,7 @@ import numpy as np
 import taichi as ti
 
 from .constants import Constants
-from .kernels import linsolve, linsolve_parallel, pressure
+from .kernels import linsolve, linsolve_deflated, linsolve_parallel, pressure
 from .kinds import FLUID, WALL
 from .params import LinearSolver, PressureEquation
 from .particles import ParticleState
@@ -77,7 +77,7 @@ class PressureSystem:
         # SSOR (Eisenstat) also keeps the transformed unknowns and a sweep's scratch
         self.cg_r, self.cg_z, self.cg_d, self.cg_q = (ti.field(ti.f64, count) for _ in range(4))
         self.ssor_xh, self.ssor_t = ti.field(ti.f64, count), ti.field(ti.f64, count)
-        self.info = ti.field(ti.f64, 4)  # iterations, residual, ||b||, initial residual
+        self.info = ti.field(ti.f64, 6)  # iterations, residual, ||b||, initial residual, coarse cells, band
         self.fs = pressure.FREE_SURFACES[equation.free_surface]
         self.wall = pressure.WALL_PRESSURES[equation.wall_pressure]
         # wall_pressure = neumann: the pressure gradient the walls impose on each fluid particle (Pa/m)
@@ -89,7 +89,26 @@ class PressureSystem:
             nb = (count + linsolve_parallel.BLOCK - 1) // linsolve_parallel.BLOCK
             self.cg_partial = ti.field(ti.f64, (nb, 3))  # block partial sums of the dot products
             self.cg_scalars = ti.field(ti.f64, 5)
+        self.deflated = solver.deflation and solver.precond == "ssor" and self.path == "serial"
+        if self.deflated:
+            self._alloc_coarse(count, nl, const.r_coarse)
         self._alloc_matrix()
+
+    def _alloc_coarse(self, count: int, nl, h: float) -> None:
+        """The deflation's coarse grid (cells of side h, in m, over the neighbour grid's box) and its
+        storage: cell and aggregate per particle, A Z (``MAX_SLOTS`` per row), E's band, two coarse vectors."""
+        ext = (nl.nx * nl.h, nl.ny * nl.h)
+        self.coarse_h = float(h)
+        self.coarse_origin = ti.math.vec2(*nl.origin)
+        self.coarse_nx, self.coarse_ny = max(1, int(np.ceil(ext[0] / h))), max(1, int(np.ceil(ext[1] / h)))
+        cells = self.coarse_nx * self.coarse_ny
+        band = min(self.coarse_nx, self.coarse_ny) + 2  # half-bandwidth <= shorter side + 1, plus the diagonal
+        S = linsolve_deflated.MAX_SLOTS
+        self.coarse_cell, self.coarse_agg, self.coarse_az_n = (ti.field(ti.i32, count) for _ in range(3))
+        self.coarse_map = ti.field(ti.i32, cells)
+        self.coarse_az_col, self.coarse_az_val = ti.field(ti.i32, (count, S)), ti.field(ti.f64, (count, S))
+        self.coarse_band = ti.field(ti.f64, (cells, band))
+        self.coarse_c0, self.coarse_e = ti.field(ti.f64, cells), ti.field(ti.f64, cells)
 
     def _alloc_matrix(self) -> None:
         self.a_capacity = self.nl.capacity
@@ -144,14 +163,23 @@ class PressureSystem:
                                            self.cg_partial, self.cg_scalars, st.cg_tol, st.cg_max_iter)
             self._store_pressure(s)
             return SolveInfo(iterations=info[0], residual=info[1], b_norm=info[2], initial_residual=info[3])
-        if st.precond == "ssor":
+        if self.deflated:
+            linsolve_deflated.coarse_cells(s.pos, s.kind, s.surface, self.fs, self.wall, self.coarse_origin,
+                                           1.0 / self.coarse_h, self.coarse_nx, self.coarse_ny,
+                                           int(self.coarse_nx <= self.coarse_ny), self.coarse_cell)
+            linsolve_deflated.pcg_ssor_deflated(
+                *A, self.b, self.p_solve, self.ssor_xh, self.cg_r, self.cg_z, self.cg_d, self.cg_q, self.ssor_t,
+                st.cg_tol, st.cg_max_iter, st.omega, min(self.coarse_nx, self.coarse_ny), self.coarse_cell, self.coarse_map, self.coarse_agg,
+                self.coarse_az_n, self.coarse_az_col, self.coarse_az_val, self.coarse_band, self.coarse_c0,
+                self.coarse_e, self.info)
+        elif st.precond == "ssor":
             linsolve.pcg_ssor(*A, self.b, self.p_solve, self.ssor_xh, self.cg_r, self.cg_z, self.cg_d, self.cg_q,
                               self.ssor_t, st.cg_tol, st.cg_max_iter, st.omega, self.info)
         else:
             linsolve.pcg_jacobi(nl.start, self.a_len, self.a_col, self.a_val, self.diag, self.b, self.p_solve,
                                 self.cg_r, self.cg_z, self.cg_d, self.cg_q, st.cg_tol, st.cg_max_iter, self.info)
         self._store_pressure(s)
-        it, res, b_norm, res0 = self.info.to_numpy()
+        it, res, b_norm, res0, _, _ = self.info.to_numpy()
         return SolveInfo(iterations=int(it), residual=float(res), b_norm=float(b_norm),
                          initial_residual=float(res0))
 

@@ -140,6 +140,10 @@ def check_scene(scene: Scene) -> None:
             if value > reach:
                 raise ParameterError(f"parameter '{name}' = {value:g}: must be at most re_max + skin = {reach:g} l0 "
                                      "(the neighbour list covers no more)")
+    sv = num.solver
+    if 0.0 < sv.deflation_cell < num.radii.re_lap:
+        raise ParameterError(f"parameter 'deflation_cell' = {sv.deflation_cell:g}: must be 0 (= re_lap) or at least "
+                             f"re_lap = {num.radii.re_lap:g} l0 (a row of the matrix may then touch only 2 x 2 cells)")
     pe = num.pressure
     if pe.wall_pressure == "neumann" and pe.free_surface != "spp":
         raise ParameterError(f"parameter 'wall_pressure' = 'neumann' needs free_surface = 'spp', got "
