@@ -61,9 +61,9 @@ def bin_particles(pos: ti.template(), kind: ti.template(), origin: ti.math.vec2,
 
 @ti.func
 def walk_cells(i, pos, origin, inv_h, nx: ti.i32, ny: ti.i32, cell_start, cell_ids, r_list, nbr, k0: ti.i32,
-               write: ti.template(), trash: ti.i32) -> ti.i32:
+               write: ti.template(), trash: ti.i32, limit: ti.i32) -> ti.i32:
     """Visit the 3x3 cells around particle i in a fixed order; count the j != i
-    within r_list and, with ``write``, store them at nbr[k0], nbr[k0 + 1], ..."""
+    within r_list and, with ``write``, store the first ``limit`` of them at nbr[k0], nbr[k0 + 1], ..."""
     n = 0
     cx, cy = cell_xy(pos[i], origin, inv_h, nx, ny)
     for dy in range(-1, 2):
@@ -78,32 +78,47 @@ def walk_cells(i, pos, origin, inv_h, nx: ti.i32, ny: ti.i32, cell_start, cell_i
                     if ti.static(write):
                         # branchless store: a rejected j goes to the spare last slot, which no
                         # list uses (capacity > total); a branchy store measured 3x the count pass
-                        nbr[ti.select(ok, k0 + n, trash)] = j
+                        nbr[ti.select(ok and n < limit, k0 + n, trash)] = j
                     n += ti.cast(ok, ti.i32)  # branchless count: a branchy list fill measured 2.5x slower
     return n
 
 
 @ti.kernel
-def count_neighbours(pos: ti.template(), kind: ti.template(), origin: ti.math.vec2, inv_h: float,
-                     nx: ti.i32, ny: ti.i32, cell_start: ti.template(), cell_ids: ti.template(),
-                     r_list: float, nbr: ti.template(), count: ti.template()):
-    """count[i] = number of j within r_list of particle i (fluid and wall i only)."""
+def fill_strided(pos: ti.template(), kind: ti.template(), origin: ti.math.vec2, inv_h: float,
+                 nx: ti.i32, ny: ti.i32, cell_start: ti.template(), cell_ids: ti.template(),
+                 r_list: float, stride: ti.i32, scratch: ti.template(), count: ti.template(),
+                 pos_ref: ti.template()):
+    """One walk that counts and stores: the neighbours of i go to scratch[i stride :], at most
+    ``stride`` of them (count[i] is the true count, so an overflow shows); remember x_i."""
     for i in pos:
+        pos_ref[i] = pos[i]
         n = 0
         if kind[i] == FLUID or kind[i] == WALL:
-            n = walk_cells(i, pos, origin, inv_h, nx, ny, cell_start, cell_ids, r_list, nbr, 0, False, 0)
+            n = walk_cells(i, pos, origin, inv_h, nx, ny, cell_start, cell_ids, r_list, scratch, i * stride,
+                           True, scratch.shape[0] - 1, stride)
         count[i] = n
 
 
 @ti.kernel
-def exclusive_scan(count: ti.template(), start: ti.template()) -> ti.i32:
-    """start[i] = sum_{k<i} count[k]; start[N] = total, returned (serial)."""
+def compact_strided(scratch: ti.template(), stride: ti.i32, count: ti.template(), start: ti.template(),
+                    nbr: ti.template()):
+    """nbr[start[i] :] = the count[i] neighbours fill_strided left at scratch[i stride :]."""
+    for i in count:
+        for m in range(count[i]):
+            nbr[start[i] + m] = scratch[i * stride + m]
+
+
+@ti.kernel
+def exclusive_scan(count: ti.template(), start: ti.template()) -> ti.math.ivec2:
+    """start[i] = sum_{k<i} count[k]; start[N] = total; returns (total, max count) (serial)."""
+    most = 0
     ti.loop_config(serialize=True)
     for _ in range(1):
         start[0] = 0
         for i in range(count.shape[0]):
             start[i + 1] = start[i] + count[i]
-    return start[count.shape[0]]
+            most = ti.max(most, count[i])
+    return ti.math.ivec2(start[count.shape[0]], most)
 
 
 @ti.kernel
@@ -115,7 +130,7 @@ def fill_neighbours(pos: ti.template(), kind: ti.template(), origin: ti.math.vec
         pos_ref[i] = pos[i]
         if kind[i] == FLUID or kind[i] == WALL:
             walk_cells(i, pos, origin, inv_h, nx, ny, cell_start, cell_ids, r_list, nbr, start[i], True,
-                       nbr.shape[0] - 1)
+                       nbr.shape[0] - 1, start[i + 1] - start[i])
 
 
 @ti.kernel
@@ -153,6 +168,8 @@ class NeighbourList:
         self.start = ti.field(ti.i32, n + 1)
         self.capacity = max(1, n * capacity_per_particle)
         self.nbr = ti.field(ti.i32, self.capacity)
+        self.stride = capacity_per_particle  # slots per particle of the one-walk build's rows
+        self.scratch = ti.field(ti.i32, n * self.stride + 1)
         self.pos_ref = ti.Vector.field(2, real, n)
         self.builds = 0
         self.total = 0
@@ -162,14 +179,24 @@ class NeighbourList:
         return (ti.math.vec2(*self.origin), 1.0 / self.h, self.nx, self.ny, self.cell_start, self.cell_ids)
 
     def build(self, pos, kind) -> None:
-        """Rebuild the list at the current positions."""
+        """Rebuild the list at the current positions: one walk of the cells into fixed-stride
+        rows (``fill_strided``), then packed into CSR; where a particle has more neighbours than
+        the stride, the two-walk build (count, then fill) for this once and a wider stride from then
+        on.  Both give the same lists in the same order."""
         bin_particles(pos, kind, *self._grid_args())
-        count_neighbours(pos, kind, *self._grid_args(), self.r_list, self.nbr, self.count)
-        self.total = int(exclusive_scan(self.count, self.start))
+        fill_strided(pos, kind, *self._grid_args(), self.r_list, self.stride, self.scratch, self.count,
+                     self.pos_ref)
+        total, most = (int(v) for v in exclusive_scan(self.count, self.start))
+        self.total = total
         if self.total >= self.capacity:  # one spare slot: fill_neighbours' trash
             self.capacity = int(self.total * 1.25) + 1
             self.nbr = ti.field(ti.i32, self.capacity)  # new field: kernels recompile once
-        fill_neighbours(pos, kind, *self._grid_args(), self.r_list, self.start, self.nbr, self.pos_ref)
+        if most <= self.stride:
+            compact_strided(self.scratch, self.stride, self.count, self.start, self.nbr)
+        else:
+            fill_neighbours(pos, kind, *self._grid_args(), self.r_list, self.start, self.nbr, self.pos_ref)
+            self.stride = int(most * 1.25) + 1
+            self.scratch = ti.field(ti.i32, self.n * self.stride + 1)  # one spare slot: the trash
         self.builds += 1
         self.stale = False
 
