@@ -14,6 +14,11 @@ def brute_force(pos, active_rows, r):
     return [set(np.nonzero(d[i] < r)[0]) if active_rows[i] else set() for i in range(len(pos))]
 
 
+def short_lists(nl):
+    start, nbr = (f.to_numpy() for f in nl.within(nl.r_short - nl.skin))
+    return [nbr[start[i]:start[i + 1]] for i in range(nl.n)]
+
+
 def check_lists(particles, **values):
     solver = Solver(scene_from_particles(particles, **values))
     solver.initialise()
@@ -22,6 +27,20 @@ def check_lists(particles, **values):
     assert got == want
     # every list is free of duplicates
     assert all(len(a) == len(set(a.tolist())) for a in solver.nl.host_lists())
+    check_short_lists(solver, particles.pos)
+
+
+def check_short_lists(solver, pos):
+    """The short list (the stages of reach re_pnd, re_visc, collision) holds the j within
+    r_short, in the order of the full list, so those stages sum the same terms in the same order."""
+    nl = solver.nl
+    assert nl.r_short is not None and nl.r_short < nl.r_list
+    for full, short in zip(nl.host_lists(), short_lists(nl)):
+        assert np.array_equal(short, [j for j in full if j in set(short.tolist())])  # same order
+    want = brute_force(pos, solver.state.kind.to_numpy() <= 1, nl.r_short)
+    assert [set(a.tolist()) for a in short_lists(nl)] == want
+    # within() hands the short list only to reaches it covers for a whole skin
+    assert nl.within(nl.r_short - nl.skin)[1] is nl.nbr_s and nl.within(nl.r_short)[1] is nl.nbr
 
 
 @pytest.mark.parametrize("lattice", ["staggered", "square"])
@@ -47,3 +66,20 @@ def test_neighbour_list_rebuilds_after_skin_is_used_up():
     assert solver.nl.update(solver.state.pos, solver.state.kind)
     got = [set(a.tolist()) for a in solver.nl.host_lists()]
     assert got == brute_force(moved, p.kind <= 1, solver.const.r_list)
+
+
+def test_short_list_is_rebuilt_with_the_full_one_and_restored_from_a_checkpoint():
+    """After a rebuild the short list is cut again; a restored list gives the same short list."""
+    p = lattice_block("staggered", 1e-3, 0.02, 0.02)
+    solver = Solver(scene_from_particles(p, l0=1e-3))
+    solver.initialise()
+    rng = np.random.default_rng(3)
+    moved = p.pos + rng.normal(scale=0.4e-3, size=p.pos.shape)
+    solver.state.pos.from_numpy(moved)
+    assert solver.nl.update(solver.state.pos, solver.state.kind)
+    check_short_lists(solver, moved)
+    saved = solver.nl.dump()
+    before = short_lists(solver.nl)
+    other = Solver(scene_from_particles(p, l0=1e-3))
+    other.nl.restore(saved)
+    assert all(np.array_equal(a, b) for a, b in zip(short_lists(other.nl), before))

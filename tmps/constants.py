@@ -26,6 +26,7 @@ class Constants:
     r_lap: float  # m, pressure Laplacian radius
     r_visc: float  # m, viscosity Laplacian radius
     r_list: float  # m, neighbour-list radius = (re_max + skin) l0
+    r_short: float  # m, short-list radius = (max(re_pnd, re_visc, collision_distance) + skin) l0
     r_col: float  # m, collision distance
     r_coarse: float  # m, side of the pressure solve's coarse cells (deflation) = max(deflation_cell, re_lap) l0
     skin: float  # m, Verlet skin of the neighbour list
@@ -54,7 +55,8 @@ class Constants:
         pnd, grad, lap, visc = lc(r.re_pnd), lc(r.re_grad), lc(r.re_lap), lc(r.re_visc)
         return cls(
             r_pnd=pnd.re, r_grad=grad.re, r_lap=lap.re, r_visc=visc.re,
-            r_list=(num.re_max + r.skin) * l0, r_col=num.collision.distance * l0, skin=r.skin * l0,
+            r_list=(num.re_max + r.skin) * l0,
+            r_short=(max(r.re_pnd, r.re_visc, num.collision.distance) + r.skin) * l0, r_col=num.collision.distance * l0, skin=r.skin * l0,
             r_coarse=max(num.solver.deflation_cell, r.re_lap) * l0,
             n0_pnd=pnd.n0, n0_grad=grad.n0, n0_lap=lap.n0,
             n0_grad_force=lattice_constants(r.lattice, l0, r.re_grad, r.gradient_weight).n0,

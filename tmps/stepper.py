@@ -1,6 +1,7 @@
 """The MPS time step: the numbered algorithm, one named stage each.
 
-    1  neighbours        Verlet list at x^n (rebuilt when a particle moved skin/2)
+    1  neighbours        Verlet list at x^n (rebuilt when a particle moved skin/2), and
+                         its rows cut to the short stages' reach
     2  explicit          viscosity and gravity -> acceleration      (eqs. 3, 5)
     2a surface tension   + surface-tension acceleration (scenes with sigma > 0;
                          uses the surface flags of the previous step's stage 4)
@@ -35,6 +36,10 @@ from .particles import ParticleState
 from .pressure_system import PressureSystem, SolveInfo
 from .scene import Scene
 from .timing import StageTimer
+
+# a short neighbour list (the stages of reach re_pnd, re_visc and the collision) is kept where its
+# radius is under this share of the full list's: at 2.4 against 4.3 l0 it holds 31 % of the pairs
+SHORT_LIST_WORTH = 0.8
 
 
 @dataclass(frozen=True)
@@ -78,7 +83,8 @@ class Solver:
         pad = 2.0 * c.r_list
         self.nl = neighbours.NeighbourList(
             self.state.count, c.r_list, c.skin,
-            origin=(d.x0 - pad, d.y0 - pad), extent=(d.x1 - d.x0 + 2 * pad, d.y1 - d.y0 + 2 * pad))
+            origin=(d.x0 - pad, d.y0 - pad), extent=(d.x1 - d.x0 + 2 * pad, d.y1 - d.y0 + 2 * pad),
+            r_short=c.r_short if c.r_short < SHORT_LIST_WORTH * c.r_list else None)
         self.pressure = PressureSystem(self.state.count, self.nl, c, self.wk, self.num.pressure, self.num.solver,
                                        self.phys.gravity)
         self.surface_tension = None  # stage 2a exists only where the scene has surface tension
@@ -105,7 +111,7 @@ class Solver:
     def explicit_acceleration(self) -> None:
         """Stage 2: acc = nu <lap u> + g (viscosity, eq. 5 applied to u; gravity)."""
         s, nl, c = self.state, self.nl, self.const
-        explicit.explicit_acceleration(s.pos, s.vel, s.kind, nl.start, nl.nbr, c.r_visc, self.wk, c.c_visc,
+        explicit.explicit_acceleration(s.pos, s.vel, s.kind, *nl.within(c.r_visc), c.r_visc, self.wk, c.c_visc,
                                        ti.math.vec2(*self.phys.gravity), s.acc)
 
     def add_surface_tension(self) -> None:
@@ -122,14 +128,14 @@ class Solver:
     def collide(self, dt: float) -> None:
         """Stage 2d: the collision model's velocity change, applied to u* and x*."""
         s, nl, coll = self.state, self.nl, self.num.collision
-        collision.collision_velocity(s.pos, s.vel, s.kind, nl.start, nl.nbr, self.const.r_col, coll.restitution,
-                                     s.dvel)
+        collision.collision_velocity(s.pos, s.vel, s.kind, *nl.within(self.const.r_col), self.const.r_col,
+                                     coll.restitution, s.dvel)
         correction.apply_velocity_change(s.pos, s.vel, s.kind, s.dvel, dt)
 
     def number_density(self) -> None:
         """Stage 3: n* (eq. 2) at r_pnd."""
         s, nl = self.state, self.nl
-        density.number_density(s.pos, s.kind, nl.start, nl.nbr, self.const.r_pnd, self.wk, s.pnd)
+        density.number_density(s.pos, s.kind, *nl.within(self.const.r_pnd), self.const.r_pnd, self.wk, s.pnd)
 
     def judge_surface(self) -> None:
         """Stage 4: the surface flags (paper III.4)."""

@@ -123,10 +123,12 @@ class SurfaceTension:
         if self.model == "csf":
             self._compute_csf(s, nl)
             return
-        kst.outer_layer(s.pos, s.kind, s.surface, nl.start, nl.nbr, self.r_normal, self.wk, self.r_cone,
-                        self.outer, self.normal)
-        kst.surface_tension_force(s.pos, s.kind, self.outer, nl.start, nl.nbr, self.r_st * (1.0 + ROUND_OFF),
-                                  self.sigma, self.force, self.partners)
+        # each kernel walks the shortest list that holds its reach (NeighbourList.within)
+        kst.outer_layer(s.pos, s.kind, s.surface, *nl.within(max(self.r_normal, self.r_cone)), self.r_normal,
+                        self.wk, self.r_cone, self.outer, self.normal)
+        r_st = self.r_st * (1.0 + ROUND_OFF)
+        kst.surface_tension_force(s.pos, s.kind, self.outer, *nl.within(r_st), r_st, self.sigma, self.force,
+                                  self.partners)
         kst.spread_weights(s.pos, s.kind, nl.start, nl.nbr, self.force, self.normal, self.r_spread, COS_SPREAD,
                            self.wsum)
         kst.spread_force(s.pos, s.kind, nl.start, nl.nbr, self.force, self.normal, self.wsum, self.r_spread,

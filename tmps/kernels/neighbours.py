@@ -109,6 +109,23 @@ def compact_strided(scratch: ti.template(), stride: ti.i32, count: ti.template()
 
 
 @ti.kernel
+def filter_strided(pos_ref: ti.template(), start: ti.template(), nbr: ti.template(), r_short: float,
+                   stride: ti.i32, scratch: ti.template(), count: ti.template()):
+    """The short list from the long one, in its order: the j of i's list within r_short at the
+    build's positions (pos_ref) go to scratch[i stride :] (at most the long list's length, so
+    they fit whenever the long list did); count[i] = their number."""
+    for i in count:
+        n = 0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            x_ij = pos_ref[j] - pos_ref[i]
+            ok = x_ij.dot(x_ij) < r_short * r_short
+            scratch[ti.select(ok, i * stride + n, scratch.shape[0] - 1)] = j  # branchless, as walk_cells
+            n += ti.cast(ok, ti.i32)
+        count[i] = n
+
+
+@ti.kernel
 def exclusive_scan(count: ti.template(), start: ti.template()) -> ti.math.ivec2:
     """start[i] = sum_{k<i} count[k]; start[N] = total; returns (total, max count) (serial)."""
     most = 0
@@ -152,7 +169,8 @@ class NeighbourList:
     checks deactivate particles that leave the domain).
     """
 
-    def __init__(self, n: int, r_list: float, skin: float, origin, extent, capacity_per_particle: int = 80):
+    def __init__(self, n: int, r_list: float, skin: float, origin, extent, capacity_per_particle: int = 80,
+                 r_short: float | None = None):
         real = backend.real()
         self.n = n
         self.r_list = float(r_list)  # m
@@ -171,6 +189,13 @@ class NeighbourList:
         self.stride = capacity_per_particle  # slots per particle of the one-walk build's rows
         self.scratch = ti.field(ti.i32, n * self.stride + 1)
         self.pos_ref = ti.Vector.field(2, real, n)
+        # the short list: the same rows cut to r_short (m), for the stages of short reach
+        self.r_short = float(r_short) if r_short is not None and r_short < self.r_list else None
+        if self.r_short is not None:
+            self.count_s = ti.field(ti.i32, n)
+            self.start_s = ti.field(ti.i32, n + 1)
+            self.capacity_s = max(1, n * capacity_per_particle // 2)
+            self.nbr_s = ti.field(ti.i32, self.capacity_s)
         self.builds = 0
         self.total = 0
         self.stale = False  # set when a particle was deactivated: the next update rebuilds
@@ -197,8 +222,28 @@ class NeighbourList:
             fill_neighbours(pos, kind, *self._grid_args(), self.r_list, self.start, self.nbr, self.pos_ref)
             self.stride = int(most * 1.25) + 1
             self.scratch = ti.field(ti.i32, self.n * self.stride + 1)  # one spare slot: the trash
+        self._build_short()
         self.builds += 1
         self.stale = False
+
+    def _build_short(self) -> None:
+        """The short list from the long one (``filter_strided``, through the free scratch rows)."""
+        if self.r_short is None:
+            return
+        filter_strided(self.pos_ref, self.start, self.nbr, self.r_short, self.stride, self.scratch, self.count_s)
+        total = int(exclusive_scan(self.count_s, self.start_s)[0])
+        if total >= self.capacity_s:
+            self.capacity_s = int(total * 1.25) + 1
+            self.nbr_s = ti.field(ti.i32, self.capacity_s)
+        compact_strided(self.scratch, self.stride, self.count_s, self.start_s, self.nbr_s)
+
+    def within(self, r: float):
+        """(start, nbr) of a list that holds every neighbour within r (m) while the list is valid:
+        the short one where r + skin fits its radius, else the full one.  The short rows are the
+        full rows cut, in the same order, so a stage's sums come out the same bit for bit."""
+        if self.r_short is not None and r + self.skin <= self.r_short:
+            return self.start_s, self.nbr_s
+        return self.start, self.nbr
 
     def update(self, pos, kind) -> bool:
         """Rebuild if some particle moved more than skin/2 since the last build, or the
@@ -226,6 +271,11 @@ class NeighbourList:
         self.pos_ref.from_numpy(data["nl_pos_ref"].astype(self.pos_ref.to_numpy().dtype))
         self.builds = int(data["nl_builds"])
         self.stale = bool(data["nl_stale"])
+        most = int(np.diff(data["nl_start"]).max()) if self.n > 0 else 0
+        if most > self.stride:  # the short filter runs through the scratch rows: each list must fit one
+            self.stride = int(most * 1.25) + 1
+            self.scratch = ti.field(ti.i32, self.n * self.stride + 1)
+        self._build_short()
 
     def host_lists(self) -> list[np.ndarray]:
         """The lists as numpy arrays (for tests)."""
