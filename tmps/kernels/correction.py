@@ -10,6 +10,9 @@ the ``gradient`` parameter:
           neighbours (Koshizuka and Oka 1996; the paper's eq. 4).  Not
           antisymmetric: within re_grad of a p = 0 particle the pair forces
           have no reaction, and a still tank gains energy at its surface.
+          Summed in one walk as sum_j p_j f_ij - p_hat_i sum_j f_ij,
+          f_ij = x_ij w_ij / r_ij^2 (the same sum to round-off; the min, then
+          the sum, in two walks took 7.1 against 4.5 ms on the paper preset).
     sum   P_ij = p_i + p_j: antisymmetric (the pair forces of i on j and of
           j on i are opposite, so momentum is conserved; OpenMPS's midpoint
           gradient; Khayyer and Gotoh 2008 build CMPS on it).  Not exact for
@@ -40,24 +43,28 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
     for i in pos:
         du = ti.Vector([0.0, 0.0])
         if kind[i] == FLUID:
-            p_hat = p[i]
+            g = ti.Vector([0.0, 0.0])
             if ti.static(form == GRADIENTS["pmin"]):
+                # one walk: sum_j (p_j - p_hat) f_ij = sum_j p_j f_ij - p_hat sum_j f_ij, f_ij = x_ij w_ij / r_ij^2,
+                # p_hat = the min of p_i and the p_j within re, taken in the same walk
+                p_hat = p[i]
+                f_sum = ti.Vector([0.0, 0.0])
                 for k in range(start[i], start[i + 1]):
                     j = nbr[k]
                     if kind[j] != DUMMY:
-                        r_ij = (pos[j] - pos[i]).norm()
-                        if r_ij < re:
-                            p_hat = ti.min(p_hat, p[j])
-            g = ti.Vector([0.0, 0.0])
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                if ti.static(form == GRADIENTS["pmin"]):
-                    if kind[j] != DUMMY:
                         x_ij = pos[j] - pos[i]
                         r2 = x_ij.dot(x_ij)
-                        if r2 > 0.0:
-                            g += (p[j] - p_hat) * x_ij * w(ti.sqrt(r2), re, wk) / r2
-                else:
+                        r_ij = ti.sqrt(r2)
+                        if r_ij < re:
+                            p_hat = ti.min(p_hat, p[j])
+                            if r_ij > 0.0:
+                                f = x_ij * w(r_ij, re, wk) / r2
+                                g += p[j] * f
+                                f_sum += f
+                g -= p_hat * f_sum
+            else:
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
                     x_ij = pos[j] - pos[i]
                     r2 = x_ij.dot(x_ij)
                     if r2 > 0.0:
