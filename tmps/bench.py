@@ -319,7 +319,7 @@ def plot_pareto(rows: list[dict], path: Path, against: list | None = None, point
 
 
 def compare_solvers(args) -> int:
-    """Time one step's pressure solve: our CG (jacobi, ssor) against scipy's CG (and pyamg)."""
+    """Time one step's pressure solve: our CG (jacobi, ssor, ssor deflated) against scipy's CG (and pyamg)."""
     import scipy.sparse.linalg as spla
 
     from dataclasses import replace
@@ -344,8 +344,12 @@ def compare_solvers(args) -> int:
     tol = scene.numerics.solver.cg_tol
     x_keep = ps.p_solve.to_numpy()
     results = []
-    for precond in ("jacobi", "ssor"):
+    deflated = ps.deflated  # the coarse storage exists only where the scene deflates (the default)
+    variants = [("jacobi", "jacobi", False), ("ssor", "ssor", False)]
+    variants += [("ssor deflated", "ssor", True)] if deflated else []
+    for name, precond, defl in variants:
         ps.settings = replace(ps.settings, precond=precond)
+        ps.deflated = defl
         ps.p_solve.fill(0.0)
         solver.solve_pressure()  # compile
         times = []
@@ -354,7 +358,8 @@ def compare_solvers(args) -> int:
             t0 = time.perf_counter()
             info = solver.solve_pressure()
             times.append(time.perf_counter() - t0)
-        results.append((f"tmps {precond}", min(times), info.iterations, info.residual))
+        results.append((f"tmps {name}", min(times), info.iterations, info.residual))
+    ps.deflated = deflated
     ps.p_solve.from_numpy(x_keep)
     d = A.diagonal()
     M = spla.LinearOperator(A.shape, matvec=lambda v: v / d)
