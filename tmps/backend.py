@@ -52,8 +52,10 @@ def resolve_arch(arch: str | None) -> str:
     return arch
 
 
-def init(arch: str | None = None, precision: str = "f64", threads: int | None = None) -> Backend:
-    """Initialise Taichi once for this process and return the settings in force."""
+def init(arch: str | None = None, precision: str = "f64", threads: int | None = None,
+         profiler: bool = False) -> Backend:
+    """Initialise Taichi once for this process and return the settings in force; ``profiler``
+    turns on Taichi's kernel profiler (``benchmarks/kernel_profile.py``)."""
     global _current
     arch = resolve_arch(arch)
     if precision not in PRECISIONS:
@@ -78,6 +80,7 @@ def init(arch: str | None = None, precision: str = "f64", threads: int | None = 
         offline_cache=True,
         log_level=ti.WARN,
         random_seed=0,
+        kernel_profiler=bool(profiler),
     )
     if arch == "cpu" and threads is not None:
         kwargs["cpu_max_num_threads"] = int(threads)

@@ -1,0 +1,95 @@
+"""One step's pressure solve, SSOR CG against the deflated SSOR CG, interleaved, on one core.
+
+    python benchmarks/solve_step.py SCENE.py [--preset NAME] [--dt S] [--steps N] [--repeat R] [--set NAME=VALUE ...]
+
+Steps the scene ``--steps`` times at the fixed ``--dt``, rebuilds the next step's system up
+to the solve, then solves it ``--repeat`` times from the same warm start with each solver in
+turn (and each once more with the iteration cap at 0, which times its fixed cost: set-up,
+start and the final true residual).  Prints the median and minimum wall time, the
+iterations and the true residual of each.  Examples (the four cases of the README):
+
+    python benchmarks/solve_step.py scenes/pipe_in_tank.py --preset paper --dt 1.4e-4 --steps 30
+    python benchmarks/solve_step.py scenes/pipe_in_tank.py --preset paper --dt 1e-5 --steps 60
+    python benchmarks/solve_step.py scenes/pipe_in_tank.py --dt 2.8e-4 --steps 60
+    python benchmarks/solve_step.py scenes/dam_break.py --set l0=0.002 --dt 2e-4 --steps 200
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("scene")
+    p.add_argument("--preset")
+    p.add_argument("--dt", type=float, default=1.0e-4, help="fixed time step (s)")
+    p.add_argument("--steps", type=int, default=30, help="steps before the system is taken")
+    p.add_argument("--repeat", type=int, default=5)
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
+    a = p.parse_args(argv)
+    import taichi as ti
+
+    from tmps import backend
+    from tmps.params import ParameterError
+    from tmps.scene import load_scene
+
+    try:
+        scene = load_scene(a.scene, a.preset, {**dict(s.split("=", 1) for s in a.set), "deflation": True})
+    except (ParameterError, ValueError, OSError) as e:
+        print(f"solve_step: {e}", file=sys.stderr)
+        return 2
+    backend.init(arch="cpu", precision="f64", threads=1)
+    from tmps.stepper import Solver
+
+    s = Solver(scene)
+    s.initialise()
+    for _ in range(a.steps):
+        s.step(a.dt)
+    # the next step up to its solve (Solver.step's stages 1 to 5c)
+    s.refresh_neighbours()
+    s.explicit_acceleration()
+    if s.surface_tension is not None:
+        s.add_surface_tension()
+    s.predict(a.dt)
+    if scene.numerics.collision.enabled:
+        s.refresh_neighbours()
+        s.collide(a.dt)
+    s.refresh_neighbours()
+    s.number_density()
+    s.judge_surface()
+    s.build_pressure_equation(a.dt)
+    ps = s.pressure
+    x0 = ps.p_solve.to_numpy()
+    cap = ps.settings.cg_max_iter
+    res: dict[str, list] = {}
+    for _ in range(a.repeat + 1):  # the first round compiles
+        for name, deflated, max_iter in (("ssor", False, cap), ("ssor deflated", True, cap),
+                                         ("ssor, cap 0", False, 0), ("ssor deflated, cap 0", True, 0)):
+            ps.p_solve.from_numpy(x0)
+            ps.deflated = deflated
+            ps.settings = replace(ps.settings, cg_max_iter=max_iter)
+            ti.sync()
+            t0 = time.perf_counter()
+            info = s.solve_pressure()
+            ti.sync()
+            res.setdefault(name, []).append((1e3 * (time.perf_counter() - t0), info.iterations, info.residual))
+    n = int(ps.unknowns(s.state).sum())
+    print(f"{scene.name}: {n} unknowns, step {a.steps + 1} at dt = {a.dt:g} s, from the warm start; ms over "
+          f"{a.repeat} repeats")
+    print("| solver | median (ms) | min (ms) | iterations | true residual |\n|---|---|---|---|---|")
+    for name, rows in res.items():
+        t = [r[0] for r in rows[1:]]
+        print(f"| {name} | {statistics.median(t):.2f} | {min(t):.2f} | {rows[-1][1]} | {rows[-1][2]:.2g} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
