@@ -15,34 +15,21 @@ other, and quote ratios.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import _scene_args
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("scene")
-    p.add_argument("--preset")
-    p.add_argument("--dt", type=float, default=1.0e-4, help="fixed time step (s)")
-    p.add_argument("--steps", type=int, default=100)
+    p = _scene_args.parser(__doc__, 100, "profiled steps")
     p.add_argument("--warm", type=int, default=30)
-    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     a = p.parse_args(argv)
     import taichi as ti
 
     from tmps import backend
-    from tmps.params import ParameterError
-    from tmps.scene import load_scene
 
-    try:
-        scene = load_scene(a.scene, a.preset, dict(s.split("=", 1) for s in a.set))
-    except (ParameterError, ValueError, OSError) as e:
-        print(f"kernel_profile: {e}", file=sys.stderr)
-        return 2
+    scene = _scene_args.load(a, "kernel_profile")
     backend.init(arch="cpu", precision="f64", threads=1, profiler=True)  # one thread, pinned to one core
     from tmps.stepper import Solver
 

@@ -16,36 +16,23 @@ iterations and the true residual of each.  Examples (the four cases of the READM
 
 from __future__ import annotations
 
-import argparse
 import statistics
 import sys
 import time
 from dataclasses import replace
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import _scene_args
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("scene")
-    p.add_argument("--preset")
-    p.add_argument("--dt", type=float, default=1.0e-4, help="fixed time step (s)")
-    p.add_argument("--steps", type=int, default=30, help="steps before the system is taken")
+    p = _scene_args.parser(__doc__, 30, "steps before the system is taken")
     p.add_argument("--repeat", type=int, default=5)
-    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     a = p.parse_args(argv)
     import taichi as ti
 
     from tmps import backend
-    from tmps.params import ParameterError
-    from tmps.scene import load_scene
 
-    try:
-        scene = load_scene(a.scene, a.preset, {**dict(s.split("=", 1) for s in a.set), "deflation": True})
-    except (ParameterError, ValueError, OSError) as e:
-        print(f"solve_step: {e}", file=sys.stderr)
-        return 2
+    scene = _scene_args.load(a, "solve_step", deflation=True)
     backend.init(arch="cpu", precision="f64", threads=1)
     from tmps.stepper import Solver
 

@@ -55,28 +55,28 @@ def test_neighbour_lists_equal_brute_force_on_random_positions():
     check_lists(ParticleSet(pos=pos, vel=np.zeros_like(pos), kind=kind), l0=1e-3)
 
 
-def test_neighbour_list_rebuilds_after_skin_is_used_up():
-    """Moving particles by more than skin/2 triggers a rebuild that equals brute force."""
+def moved_block(seed):
+    """A 20 x 20 mm staggered block whose particles then move by 0.4 l0 (rms), more than skin/2:
+    (its particles, the solver after the rebuild that move triggered, the moved positions)."""
     p = lattice_block("staggered", 1e-3, 0.02, 0.02)
     solver = Solver(scene_from_particles(p, l0=1e-3))
     solver.initialise()
-    rng = np.random.default_rng(2)
-    moved = p.pos + rng.normal(scale=0.4e-3, size=p.pos.shape)
+    moved = p.pos + np.random.default_rng(seed).normal(scale=0.4e-3, size=p.pos.shape)
     solver.state.pos.from_numpy(moved)
     assert solver.nl.update(solver.state.pos, solver.state.kind)
+    return p, solver, moved
+
+
+def test_neighbour_list_rebuilds_after_skin_is_used_up():
+    """Moving particles by more than skin/2 triggers a rebuild that equals brute force."""
+    p, solver, moved = moved_block(2)
     got = [set(a.tolist()) for a in solver.nl.host_lists()]
     assert got == brute_force(moved, p.kind <= 1, solver.const.r_list)
 
 
 def test_short_list_is_rebuilt_with_the_full_one_and_restored_from_a_checkpoint():
     """After a rebuild the short list is cut again; a restored list gives the same short list."""
-    p = lattice_block("staggered", 1e-3, 0.02, 0.02)
-    solver = Solver(scene_from_particles(p, l0=1e-3))
-    solver.initialise()
-    rng = np.random.default_rng(3)
-    moved = p.pos + rng.normal(scale=0.4e-3, size=p.pos.shape)
-    solver.state.pos.from_numpy(moved)
-    assert solver.nl.update(solver.state.pos, solver.state.kind)
+    p, solver, moved = moved_block(3)
     check_short_lists(solver, moved)
     saved = solver.nl.dump()
     before = short_lists(solver.nl)
