@@ -163,7 +163,7 @@ COMMON: dict[str, Param] = {
     "omega": Param(1.4, "", "SSOR relaxation factor", (0.1, 1.99)),
     "deflation": Param(True, "", "deflate the SSOR CG with a coarse space of cell aggregates "
                        "(kernels/linsolve_deflated.py; the serial SSOR solve only: jacobi and the parallel path "
-                       "run without it)"),
+                       "run without it, as does a domain over about 4,500 coarse cells across)"),
     "deflation_cell": Param(0.0, "l0", "side of the deflation's coarse cells, at least re_lap; 0 = re_lap",
                             (0.0, 100.0)),
     "cg_path": Param("auto", "", "how the CG runs: serial = one serialized kernel (fastest on a few CPU cores), "

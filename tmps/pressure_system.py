@@ -34,6 +34,11 @@ from .params import LinearSolver, PressureEquation
 from .particles import ParticleState
 
 
+# the deflation's coarse matrix E is stored as a band (rows x (half-bandwidth + 1)); beyond 20M
+# entries (160 MB; a grid about 4,500 coarse cells across) its Cholesky would cost more than it saves
+COARSE_BAND_MAX = 20_000_000
+
+
 @dataclass(frozen=True)
 class SolveInfo:
     """What one pressure solve did."""
@@ -91,24 +96,30 @@ class PressureSystem:
             self.cg_scalars = ti.field(ti.f64, 5)
         self.deflated = solver.deflation and solver.precond == "ssor" and self.path == "serial"
         if self.deflated:
-            self._alloc_coarse(count, nl, const.r_coarse)
+            self.deflated = self._alloc_coarse(count, nl, const.r_coarse)
         self._alloc_matrix()
 
-    def _alloc_coarse(self, count: int, nl, h: float) -> None:
+    def _alloc_coarse(self, count: int, nl, h: float) -> bool:
         """The deflation's coarse grid (cells of side h, in m, over the neighbour grid's box) and its
-        storage: cell and aggregate per particle, A Z (``MAX_SLOTS`` per row), E's band, two coarse vectors."""
+        storage: cell and aggregate per particle, A Z (``MAX_SLOTS`` per row), E's band, two coarse
+        vectors.  False (no deflation: the plain SSOR CG) where E's band would hold more than
+        ``COARSE_BAND_MAX`` entries, or a grid side exceed the cell code's 15 bits."""
         ext = (nl.nx * nl.h, nl.ny * nl.h)
         self.coarse_h = float(h)
         self.coarse_origin = ti.math.vec2(*nl.origin)
         self.coarse_nx, self.coarse_ny = max(1, int(np.ceil(ext[0] / h))), max(1, int(np.ceil(ext[1] / h)))
         cells = self.coarse_nx * self.coarse_ny
         band = min(self.coarse_nx, self.coarse_ny) + 2  # half-bandwidth <= shorter side + 1, plus the diagonal
+        if min(cells, count) * band > COARSE_BAND_MAX or max(self.coarse_nx, self.coarse_ny) >= 1 << 15:
+            return False
         S = linsolve_deflated.MAX_SLOTS
         self.coarse_cell, self.coarse_agg, self.coarse_az_n = (ti.field(ti.i32, count) for _ in range(3))
         self.coarse_map = ti.field(ti.i32, cells)
         self.coarse_az_col, self.coarse_az_val = ti.field(ti.i32, (count, S)), ti.field(ti.f64, (count, S))
-        self.coarse_band = ti.field(ti.f64, (cells, band))
-        self.coarse_c0, self.coarse_e = ti.field(ti.f64, cells), ti.field(ti.f64, cells)
+        rows = min(cells, count)  # no more non-empty cells than particles
+        self.coarse_band = ti.field(ti.f64, (rows, band))
+        self.coarse_c0, self.coarse_e = ti.field(ti.f64, rows), ti.field(ti.f64, rows)
+        return True
 
     def _alloc_matrix(self) -> None:
         self.a_capacity = self.nl.capacity
