@@ -32,9 +32,9 @@ slot from potential flow l_a = 1.2 to 1.6 pipe widths (1.5 w, 14-15 mm, at
 the default geometry; 1.2 w with 3 mm walls): 0.458 s (0.446 to 0.461 s over
 that bracket).  The rigid-column equation integrated at the run's large
 amplitude gives 0.461 to 0.466 s, and the oscillatory Stokes layer in the
-pipe adds about 1.5 %.  About 3 minutes
+pipe adds about 1.5 %.  About 2 minutes
 for 2 s on one core, plus 13 s for the pictures; the paper's l0 = 0.69 mm
-about 25-29 minutes (Courant 0.2).
+about 15 minutes (Courant 0.2).
 
 Variants through the geometry of tmps/geometry.py (``build_general``, whose
 docstring has the sketch): ``tilt`` leans the pipe (degrees from the
