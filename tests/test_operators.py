@@ -13,6 +13,7 @@ import taichi as ti
 from helpers import interior, lattice_block, scene_from_particles
 
 from tmps.kernels import correction, explicit, pressure
+from tmps.kernels.weight import WEIGHTS, w, w_over_r2
 from tmps.stepper import Solver
 
 L0 = 1e-3
@@ -85,3 +86,30 @@ def test_divergence_of_linear_velocity_is_exact(lattice):
     pressure.velocity_divergence(s.pos, s.vel, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk,
                                  2.0 / k.n0_grad, pressure.WALL_PRESSURES["solve"], s.div)
     np.testing.assert_allclose(s.div.to_numpy()[inner], 2.0, rtol=1e-9)
+
+
+@ti.kernel
+def _weights(r2: ti.template(), re: float, wk: ti.template(), plain: ti.template(), over: ti.template()):
+    for i in r2:
+        plain[i] = w(ti.sqrt(r2[i]), re, wk) / r2[i] if r2[i] > 0.0 else 0.0
+        over[i] = w_over_r2(r2[i], re, wk)
+
+
+@pytest.mark.parametrize("weight", ["paper", "classic"])
+def test_w_over_r2_is_w_of_r_over_r2(weight):
+    """The gradient and divergence factor w(r) / r^2, computed with one division
+    (``weight.w_over_r2``), equals w(sqrt(r2)) / r2 to round-off, and is 0 at r = 0 and
+    from re on."""
+    re = 4e-3
+    r = np.concatenate([[0.0], np.linspace(1e-4, 5e-3, 200), [re]])
+    fields = [ti.field(ti.f64, len(r)) for _ in range(3)]
+    fields[0].from_numpy(r**2)
+    _weights(fields[0], re, WEIGHTS[weight], fields[1], fields[2])
+    plain, over = fields[1].to_numpy(), fields[2].to_numpy()
+    assert np.all(over[r >= re] == 0.0) and over[0] == 0.0
+    inside = (r > 0) & (r < re)
+    assert np.all(over[inside] > 0.0)
+    # round-off: a few ulps of the terms' size, 1/r^2 + re/r^3 (paper: 1/r^2 - 1/re^2 cancels
+    # toward re; classic: re/r^3 - 1/r^2; measured at most 1.1e-14 / r^2)
+    ri = r[inside]
+    assert np.all(np.abs(over[inside] - plain[inside]) <= 1e-14 * (1 / ri**2 + re / ri**3))

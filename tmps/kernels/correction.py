@@ -13,6 +13,7 @@ the ``gradient`` parameter:
           Summed in one walk as sum_j p_j f_ij - p_hat_i sum_j f_ij,
           f_ij = x_ij w_ij / r_ij^2 (the same sum to round-off; the min, then
           the sum, in two walks took 7.1 against 4.5 ms on the paper preset).
+Both forms take w_ij / r_ij^2 from ``weight.w_over_r2`` (one division).
     sum   P_ij = p_i + p_j: antisymmetric (the pair forces of i on j and of
           j on i are opposite, so momentum is conserved; OpenMPS's midpoint
           gradient; Khayyer and Gotoh 2008 build CMPS on it).  Not exact for
@@ -27,7 +28,7 @@ Then for fluid particles u' = -(dt / rho) <grad p>_i, u = u* + u', x = x* + dt u
 
 import taichi as ti
 
-from .weight import w
+from .weight import w_over_r2
 
 from ..kinds import DUMMY, FLUID
 
@@ -54,13 +55,11 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
                     if kind[j] != DUMMY:
                         x_ij = pos[j] - pos[i]
                         r2 = x_ij.dot(x_ij)
-                        r_ij = ti.sqrt(r2)
-                        if r_ij < re:
+                        if r2 < re * re:
                             p_hat = ti.min(p_hat, p[j])
-                            if r_ij > 0.0:
-                                f = x_ij * w(r_ij, re, wk) / r2
-                                g += p[j] * f
-                                f_sum += f
+                            f = x_ij * w_over_r2(r2, re, wk)
+                            g += p[j] * f
+                            f_sum += f
                 g -= p_hat * f_sum
             else:
                 for k in range(start[i], start[i + 1]):
@@ -69,7 +68,7 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
                     r2 = x_ij.dot(x_ij)
                     if r2 > 0.0:
                         p_j = p[i] if kind[j] == DUMMY else p[j]  # a dummy mirrors p_i
-                        g += (p[i] + p_j) * x_ij * w(ti.sqrt(r2), re, wk) / r2
+                        g += (p[i] + p_j) * x_ij * w_over_r2(r2, re, wk)
             du = -c_grad * g
         dvel[i] = du
 

@@ -58,7 +58,7 @@ neighbour list (a_col, a_val of the list's capacity, a_len entries per row).
 
 import taichi as ti
 
-from .weight import w
+from .weight import w, w_over_r2
 
 from ..kinds import DUMMY, FLUID, WALL
 
@@ -100,7 +100,7 @@ def velocity_divergence(pos: ti.template(), vel: ti.template(), kind: ti.templat
                     if ti.static(wall == WALL_PRESSURES["neumann"]):
                         if kind[i] == FLUID and kind[j] != FLUID:
                             u_j = vel[i]
-                    s += (u_j - vel[i]).dot(x_ij) * w(ti.sqrt(r2), re, wk) / r2
+                    s += (u_j - vel[i]).dot(x_ij) * w_over_r2(r2, re, wk)
         div[i] = c_div * s
 
 

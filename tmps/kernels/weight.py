@@ -30,6 +30,22 @@ def w(r, re, wk: ti.template()):
     return out
 
 
+@ti.func
+def w_over_r2(r2, re, wk: ti.template()):
+    """w(r) / r^2 of a pair at squared distance r2 (m^2), 0 outside (0, re): the factor of the
+    MPS gradient and divergence (paper eqs. 4 and 5's neighbours).  One square root and one
+    division (classic: (re / r - 1) / r^2 = (re q - 1) q^2, q = 1 / r), where w(sqrt(r2)) / r2
+    takes a square root and two divisions."""
+    out = 0.0
+    if r2 > 0.0 and r2 < re * re:
+        if ti.static(wk == 0):
+            out = 1.0 / r2 - 1.0 / (re * re)
+        else:
+            q = 1.0 / ti.sqrt(r2)
+            out = (re * q - 1.0) * q * q
+    return out
+
+
 def w_host(r: np.ndarray, re: float, weight: str) -> np.ndarray:
     """numpy twin of ``w`` for host-side constants and tests."""
     r = np.asarray(r, dtype=np.float64)
