@@ -56,7 +56,8 @@ class Constants:
         return cls(
             r_pnd=pnd.re, r_grad=grad.re, r_lap=lap.re, r_visc=visc.re,
             r_list=(num.re_max + r.skin) * l0,
-            r_short=(max(r.re_pnd, r.re_visc, num.collision.distance) + r.skin) * l0, r_col=num.collision.distance * l0, skin=r.skin * l0,
+            r_short=(max(r.re_pnd, r.re_visc, num.collision.distance) + r.skin) * l0,
+            r_col=num.collision.distance * l0, skin=r.skin * l0,
             r_coarse=max(num.solver.deflation_cell, r.re_lap) * l0,
             n0_pnd=pnd.n0, n0_grad=grad.n0, n0_lap=lap.n0,
             n0_grad_force=lattice_constants(r.lattice, l0, r.re_grad, r.gradient_weight).n0,

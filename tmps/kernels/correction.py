@@ -13,7 +13,6 @@ the ``gradient`` parameter:
           Summed in one walk as sum_j p_j f_ij - p_hat_i sum_j f_ij,
           f_ij = x_ij w_ij / r_ij^2 (the same sum to round-off; the min, then
           the sum, in two walks took 7.1 against 4.5 ms on the paper preset).
-Both forms take w_ij / r_ij^2 from ``weight.w_over_r2`` (one division).
     sum   P_ij = p_i + p_j: antisymmetric (the pair forces of i on j and of
           j on i are opposite, so momentum is conserved; OpenMPS's midpoint
           gradient; Khayyer and Gotoh 2008 build CMPS on it).  Not exact for
@@ -23,6 +22,7 @@ Both forms take w_ij / r_ij^2 from ``weight.w_over_r2`` (one division).
           of 2 p_i toward every wall (measured: the dam break blows up at the
           far-wall impact).
 
+Both forms take w_ij / r_ij^2 from ``weight.w_over_r2`` (one division).
 Then for fluid particles u' = -(dt / rho) <grad p>_i, u = u* + u', x = x* + dt u'.
 """
 

@@ -142,14 +142,22 @@ def upper_solve(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, v, t, n: ti
 
 
 @ti.func
+def lower_solve(a_start, a_lo, a_col, a_val, diag, inv_omega, v, t, n: ti.i32):
+    """t = (D/w + L)^-1 v (forward sweep over the entries with j < i); v may be t itself (in place)."""
+    for i in range(n):
+        s = v[i]
+        for k in range(a_start[i], a_start[i] + a_lo[i]):
+            s -= a_val[k] * t[a_col[k]]
+        t[i] = s / (diag[i] * inv_omega)
+
+
+@ti.func
 def eisenstat_product(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, v, t, q, n: ti.i32):
     """q = A^ v = t + (D/w + L)^-1 (v + (D - 2 D/w) t),  t = (D/w + U)^-1 v."""
     upper_solve(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, v, t, n)
-    for i in range(n):  # forward sweep; q holds the (D/w + L)^-1 part until the last loop
-        s = v[i] + diag[i] * (1.0 - 2.0 * inv_omega) * t[i]
-        for k in range(a_start[i], a_start[i] + a_lo[i]):
-            s -= a_val[k] * q[a_col[k]]
-        q[i] = s / (diag[i] * inv_omega)
+    for i in range(n):  # q holds the forward sweep's right-hand side, then its solution
+        q[i] = v[i] + diag[i] * (1.0 - 2.0 * inv_omega) * t[i]
+    lower_solve(a_start, a_lo, a_col, a_val, diag, inv_omega, q, q, n)
     for i in range(n):
         q[i] += t[i]
 
@@ -176,11 +184,7 @@ def pcg_ssor(a_start: ti.template(), a_lo: ti.template(), a_len: ti.template(), 
             for k in range(a_start[i] + a_lo[i], a_start[i] + a_len[i]):
                 s += a_val[k] * x[a_col[k]]
             xh[i] = s
-        for i in range(n):
-            s = b[i]
-            for k in range(a_start[i], a_start[i] + a_lo[i]):
-                s -= a_val[k] * r[a_col[k]]
-            r[i] = s / (diag[i] * inv_omega)
+        lower_solve(a_start, a_lo, a_col, a_val, diag, inv_omega, b, r, n)
         bh_norm = norm(r, n)
         eisenstat_product(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, xh, t, q, n)
         rr = ti.cast(0.0, ti.f64)

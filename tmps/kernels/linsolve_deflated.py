@@ -37,7 +37,7 @@ and says so in info[4].
 
 import taichi as ti
 
-from .linsolve import cg_update, matvec, norm, residual_norm, upper_solve
+from .linsolve import cg_update, lower_solve, matvec, norm, residual_norm, upper_solve
 from .pressure import is_unknown
 
 MAX_SLOTS = 9  # coarse cells one row of A Z can touch when H >= r_lap: a 3 x 3 block
@@ -201,11 +201,8 @@ def pcg_ssor_deflated(a_start: ti.template(), a_lo: ti.template(), a_len: ti.tem
         m, bw, ok = coarse_setup(a_start, a_len, a_col, a_val, diag, cell, cell_map, agg, az_n, az_col, az_val,
                                  eb, nf, n)
         info[3] = 0.0
-        for i in range(n):  # ||Lw^-1 b||: the reference of the transformed residual, as in pcg_ssor
-            s = b[i]
-            for k in range(a_start[i], a_start[i] + a_lo[i]):
-                s -= a_val[k] * r[a_col[k]]
-            r[i] = s / (diag[i] * inv_omega)
+        # ||Lw^-1 b||: the reference of the transformed residual, as in pcg_ssor
+        lower_solve(a_start, a_lo, a_col, a_val, diag, inv_omega, b, r, n)
         bh_norm = norm(r, n)
         it = 0
         target = tol
@@ -233,10 +230,8 @@ def pcg_ssor_deflated(a_start: ti.template(), a_lo: ti.template(), a_len: ti.tem
             rr = ti.cast(0.0, ti.f64)
             rz = ti.cast(0.0, ti.f64)
             for i in range(n):
-                s = q[i] - az_times(az_n, az_col, az_val, ce, i)
-                for k in range(a_start[i], a_start[i] + a_lo[i]):
-                    s -= a_val[k] * r[a_col[k]]
-                r[i] = s / (diag[i] * inv_omega)
+                q[i] -= az_times(az_n, az_col, az_val, ce, i)
+            lower_solve(a_start, a_lo, a_col, a_val, diag, inv_omega, q, r, n)
             for i in range(n):
                 xh[i] = 0.0
                 z[i] = diag[i] * inv_omega * r[i]
@@ -249,10 +244,8 @@ def pcg_ssor_deflated(a_start: ti.template(), a_lo: ti.template(), a_len: ti.tem
                 restrict_az(az_n, az_col, az_val, t, ce, m, n)
                 coarse_solve(eb, ce, m, bw)
                 for i in range(n):
-                    s = d[i] + diag[i] * (1.0 - 2.0 * inv_omega) * t[i] - az_times(az_n, az_col, az_val, ce, i)
-                    for k in range(a_start[i], a_start[i] + a_lo[i]):
-                        s -= a_val[k] * q[a_col[k]]
-                    q[i] = s / (diag[i] * inv_omega)
+                    q[i] = d[i] + diag[i] * (1.0 - 2.0 * inv_omega) * t[i] - az_times(az_n, az_col, az_val, ce, i)
+                lower_solve(a_start, a_lo, a_col, a_val, diag, inv_omega, q, q, n)
                 for i in range(n):
                     q[i] += t[i]
                 rr_new, rz_new, good = cg_update(xh, r, z, d, q, diag, False, inv_omega, rz, n)

@@ -220,11 +220,15 @@ class NeighbourList:
             compact_strided(self.scratch, self.stride, self.count, self.start, self.nbr)
         else:
             fill_neighbours(pos, kind, *self._grid_args(), self.r_list, self.start, self.nbr, self.pos_ref)
-            self.stride = int(most * 1.25) + 1
-            self.scratch = ti.field(ti.i32, self.n * self.stride + 1)  # one spare slot: the trash
+            self._widen(most)
         self._build_short()
         self.builds += 1
         self.stale = False
+
+    def _widen(self, most: int) -> None:
+        """Scratch rows wide enough for ``most`` neighbours, and a margin."""
+        self.stride = int(most * 1.25) + 1
+        self.scratch = ti.field(ti.i32, self.n * self.stride + 1)  # one spare slot: the trash
 
     def _build_short(self) -> None:
         """The short list from the long one (``filter_strided``, through the free scratch rows)."""
@@ -273,8 +277,7 @@ class NeighbourList:
         self.stale = bool(data["nl_stale"])
         most = int(np.diff(data["nl_start"]).max()) if self.n > 0 else 0
         if most > self.stride:  # the short filter runs through the scratch rows: each list must fit one
-            self.stride = int(most * 1.25) + 1
-            self.scratch = ti.field(ti.i32, self.n * self.stride + 1)
+            self._widen(most)
         self._build_short()
 
     def host_lists(self) -> list[np.ndarray]:
