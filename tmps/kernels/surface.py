@@ -37,7 +37,14 @@ def judge_surface(pos: ti.template(), kind: ti.template(), nd: ti.template(), st
         if kind[i] == FLUID or kind[i] == WALL:
             by_density = nd[i] < beta * n0
             q0, q1, q2, q3 = 0.0, 0.0, 0.0, 0.0  # (+,+), (+,-), (-,-), (-,+)
-            if ti.static(rule != 1):
+            # the annulus is walked only where its verdict decides the flag: with ``and``, where the
+            # density says surface; with ``quadrant``, for fluid particles (walls take the density's)
+            walk = False
+            if ti.static(rule == 0):
+                walk = by_density
+            elif ti.static(rule == 2):
+                walk = kind[i] == FLUID
+            if walk:
                 lo2 = r_in * r_in * (1.0 - 2.0 * ROUND_OFF)
                 hi2 = r_out * r_out * (1.0 + 2.0 * ROUND_OFF)
                 eps = ROUND_OFF * r_out
