@@ -66,6 +66,19 @@ def test_bad_parameters_are_refused_before_any_kernel_compiles(scenes_dir, tmp_p
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.parametrize("arch", ["gpu", "cuda", "vulkan"])
+def test_a_gpu_arch_runs_or_is_refused_in_one_line_never_a_crash(scenes_dir, tmp_path, arch):
+    """Where the backend exists the run finishes; where it does not, one line and exit 2.  Taichi's
+    own ti.gpu probed OpenGL and crashed the process (segfault, exit -11) on this headless CPU machine."""
+    r = run_cli("run", "--no-render", str(scenes_dir / "hydrostatic.py"), "--out", str(tmp_path / "x"), "--arch", arch,
+                "--t-end", "1e-4", "--quiet", "--checkpoint-every", "0")
+    if r.returncode == 2:
+        assert f"arch '{arch}' was requested but is not available on this machine" in r.stderr
+        assert "Traceback" not in r.stderr
+    else:
+        assert r.returncode == 0, r.stderr[-2000:]
+
+
 def test_existing_results_are_not_overwritten_without_force(scenes_dir, tmp_path):
     out = tmp_path / "run"
     out.mkdir()

@@ -74,7 +74,9 @@ def init(arch: str | None = None, precision: str = "f64", threads: int | None = 
     import taichi as ti
 
     kwargs = dict(
-        arch=getattr(ti, arch),
+        # ``gpu``: the first of these that works.  Taichi's own ti.gpu also probes OpenGL, whose
+        # probe crashed the process (segfault) on a headless machine without a GPU
+        arch=[ti.cuda, ti.vulkan, ti.metal] if arch == "gpu" else getattr(ti, arch),
         default_fp=ti.f64 if precision == "f64" else ti.f32,
         default_ip=ti.i32,
         offline_cache=True,
