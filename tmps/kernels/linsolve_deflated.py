@@ -29,7 +29,7 @@ triangular solves.  CG runs on the correction from the warm start x0; at the end
 
     x = x0 + y + Z E^-1 Z^T (r0 - A y),    y = Uw^-1 x~,    r0 = b - A x0,
 
-and the true residual is checked as in ``pcg_ssor`` (restarted with a tighter target if
+and the true residual is checked as in ``pcg_ssor`` (restarted with a tighter goal if
 it misses ``tol``).  If the coarse space cannot be built (a row touching more than 9
 cells, a band wider than the storage, a pivot below 1e-10 of E's diagonal) the solve runs without it
 and says so in info[4].
@@ -37,7 +37,7 @@ and says so in info[4].
 
 import taichi as ti
 
-from .linsolve import cg_update, lower_solve, matvec, norm, residual_norm, upper_solve
+from .linsolve import cg_update, lower_solve, matvec, norm, residual_norm, ssor_goal, upper_solve
 from .pressure import is_unknown
 
 MAX_SLOTS = 9  # coarse cells one row of A Z can touch when H >= r_lap: a 3 x 3 block
@@ -45,7 +45,7 @@ CODE_BITS = 16  # a cell code packs (slow << 16) | fast: a neighbour's offset de
 FAST_MASK = (1 << CODE_BITS) - 1
 HALF_CODE = 1 << (CODE_BITS - 1)
 PIVOT_MIN = 1.0e-10  # smallest Cholesky pivot accepted, relative to E's own diagonal entry
-MAX_PASSES = 20  # restarts with a tighter target before the solve gives up on tol
+MAX_PASSES = 20  # restarts with a tighter goal before the solve gives up on tol
 
 
 @ti.kernel
@@ -201,11 +201,8 @@ def pcg_ssor_deflated(a_start: ti.template(), a_lo: ti.template(), a_len: ti.tem
         m, bw, ok = coarse_setup(a_start, a_len, a_col, a_val, diag, cell, cell_map, agg, az_n, az_col, az_val,
                                  eb, nf, n)
         info[3] = 0.0
-        # ||Lw^-1 b||: the reference of the transformed residual, as in pcg_ssor
-        lower_solve(a_start, a_lo, a_col, a_val, diag, inv_omega, b, r, n)
-        bh_norm = norm(r, n)
         it = 0
-        target = tol
+        tighten = ti.cast(1.0, ti.f64)  # on the goal (``ssor_goal``), until the true residual meets tol
         true_rel = ti.cast(0.0, ti.f64)
         passes = 0
         if b_norm == 0.0:
@@ -238,7 +235,8 @@ def pcg_ssor_deflated(a_start: ti.template(), a_lo: ti.template(), a_len: ti.tem
                 d[i] = z[i]
                 rr += r[i] * r[i]
                 rz += r[i] * z[i]
-            while it < max_iter and ti.sqrt(rr) > target * bh_norm:
+            goal = ssor_goal(ti.sqrt(rr), ti.sqrt(r0), b_norm, tol, tighten)
+            while it < max_iter and ti.sqrt(rr) > goal:
                 # q = P^ A^ d: t = Uw^-1 d; e = E^-1 (A Z)^T t; q = t + Lw^-1 (d + (D - 2D/w) t - A Z e)
                 upper_solve(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, d, t, n)
                 restrict_az(az_n, az_col, az_val, t, ce, m, n)
@@ -268,7 +266,7 @@ def pcg_ssor_deflated(a_start: ti.template(), a_lo: ti.template(), a_len: ti.tem
             passes += 1
             if true_rel <= tol or it >= max_iter or ti.sqrt(rr) == 0.0 or passes >= MAX_PASSES:
                 break
-            target *= ti.max(0.05, 0.5 * tol / true_rel)
+            tighten *= ti.max(0.05, 0.5 * tol / true_rel)
         info[0] = ti.cast(it, ti.f64)
         info[1] = true_rel
         info[2] = b_norm
