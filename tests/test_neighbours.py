@@ -83,3 +83,45 @@ def test_short_list_is_rebuilt_with_the_full_one_and_restored_from_a_checkpoint(
     other = Solver(scene_from_particles(p, l0=1e-3))
     other.nl.restore(saved)
     assert all(np.array_equal(a, b) for a, b in zip(short_lists(other.nl), before))
+
+
+def drifting_block(seed):
+    """A staggered 20 x 20 mm block whose fluid particles drift at 0.2 m/s in random directions."""
+    p = lattice_block("staggered", 1e-3, 0.02, 0.02)
+    solver = Solver(scene_from_particles(p, l0=1e-3))
+    angle = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, size=len(p.pos))
+    vel = 0.2 * np.stack([np.cos(angle), np.sin(angle)], axis=1) * (p.kind == 0)[:, None]
+    return p, solver, vel
+
+
+def walk(solver, p, vel, dt, steps, lead):
+    """Move the particles steps times by dt vel, refreshing the list as the stepper does; after each
+    refresh check the list holds every pair within re_max of the current positions (a superset).
+    Returns the number of builds."""
+    nl, kind = solver.nl, solver.state.kind
+    solver.state.vel.from_numpy(vel)
+    pos = p.pos.copy()
+    solver.state.pos.from_numpy(pos)
+    nl.build(solver.state.pos, kind, *((solver.state.vel, dt) if lead else ()))
+    re_max = nl.r_list - nl.skin
+    for _ in range(steps):
+        pos = pos + dt * vel
+        solver.state.pos.from_numpy(pos)
+        nl.update(solver.state.pos, kind, *((solver.state.vel, dt) if lead else ()))
+        want = brute_force(pos, p.kind <= 1, re_max)
+        got = [set(a.tolist()) for a in nl.host_lists()]
+        assert all(w <= g for w, g in zip(want, got))
+    return nl.builds
+
+
+def test_a_led_list_holds_every_pair_within_reach_and_is_built_less_often():
+    """The lead (a build at x + 2 dt u, shortened to 0.45 skin) keeps the Verlet guarantee, checked
+    against brute force after every step, and a drift of 0.2 skin per step that needs a build every
+    3 steps with the reference at x needs one every 5 with the lead."""
+    p, solver, vel = drifting_block(4)
+    dt = 0.2 * solver.nl.skin / 0.2  # the particles move 0.2 skin a step
+    plain = walk(solver, p, vel, dt, 12, lead=False)
+    solver.nl.builds = 0
+    led = walk(solver, p, vel, dt, 12, lead=True)
+    assert plain == 1 + 12 // 3  # the build at start, then every third step (0.6 skin >= skin/2)
+    assert led == 1 + 12 // 5  # the reference 0.4 skin ahead: the list lasts 0.9 skin, 5 steps

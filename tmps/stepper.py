@@ -104,9 +104,9 @@ class Solver:
         self._inside_lo, self._inside_hi = ti.math.vec2(d.x0 - h, d.y0 - h), ti.math.vec2(d.x1 + h, d.y1 + h)
 
     # -- stages -----------------------------------------------------------
-    def refresh_neighbours(self) -> None:
+    def refresh_neighbours(self, dt: float) -> None:
         """Stages 1, 2c, 3a: rebuild the list if a particle moved more than skin/2 since its build."""
-        self.nl.update(self.state.pos, self.state.kind)
+        self.nl.update(self.state.pos, self.state.kind, self.state.vel, dt)
 
     def explicit_acceleration(self) -> None:
         """Stage 2: acc = nu <lap u> + g (viscosity, eq. 5 applied to u; gravity)."""
@@ -202,7 +202,7 @@ class Solver:
         """Advance the particle state by dt (s): the numbered algorithm of the module docstring."""
         T = self.timer
         with T("neighbours"):  # 1 list at x^n
-            self.refresh_neighbours()
+            self.refresh_neighbours(dt)
         with T("explicit"):  # 2 viscosity and gravity
             self.explicit_acceleration()
         if self.surface_tension is not None:
@@ -212,11 +212,11 @@ class Solver:
             self.predict(dt)
         if self.num.collision.enabled:
             with T("neighbours"):  # 2c list at x*
-                self.refresh_neighbours()
+                self.refresh_neighbours(dt)
             with T("collision"):  # 2d collision model
                 self.collide(dt)
         with T("neighbours"):  # 3a list at x* (after any collision)
-            self.refresh_neighbours()
+            self.refresh_neighbours(dt)
         with T("number_density"):  # 3 n* at x*
             self.number_density()
         if not self.num.surface.freeze:

@@ -9,6 +9,19 @@ when that bound is reached.
 
 Only fluid and pressure-wall particles get a list (dummies compute nothing).
 
+The lead.  A list built at the current positions x_i is stale once some particle has moved
+skin/2; a flow whose fastest particles cover that in one step rebuilds every step.  Given the
+velocities and the step (``update(..., vel, dt)``), the list is built instead at the reference
+positions x_i + s_i, s_i = LEAD_STEPS dt u_i shortened to LEAD_CAP skin: where each particle
+will be.  The rule stays the same, measured from the reference: the list holds every pair
+within r_list there, so it is a superset of the pairs within re_max while every particle is
+within skin/2 of its reference; at the build each is within LEAD_CAP skin < skin/2 of it, and a
+particle moving on at u stays valid until it is skin/2 past it, nearly twice the travel of a
+reference at x_i.  Measured (``neighbour_builds`` in the manifest): the 2 mm pipe, 1 s, 761 ->
+483 builds in 2,477 steps; the 2 mm dam break 900 -> 474 in 1,055; the paper preset with
+--dt auto, 0.3 s, 1,308 -> 829 in 2,160 (there a build was due nearly every step).  The lists
+hold other pairs, in another order, so sums change at round-off.
+
 Determinism: the cell binning is a serial counting sort in particle order, and
 each particle fills its own list segment walking cells in a fixed order, so
 the order of j in every list (and so every floating-point sum) is the same on
@@ -22,6 +35,11 @@ import taichi as ti
 from .. import backend
 
 from ..kinds import DEACTIVATED, FLUID, WALL
+
+# the build's reference positions lead the particles by LEAD_STEPS steps of their own velocity, at
+# most LEAD_CAP skin (under the skin/2 at which the list would be stale at once); module docstring
+LEAD_STEPS = 2.0
+LEAD_CAP = 0.45
 
 
 @ti.func
@@ -62,24 +80,25 @@ def bin_particles(pos: ti.template(), kind: ti.template(), origin: ti.math.vec2,
 @ti.func
 def walk_cells(i, pos, origin, inv_h, nx: ti.i32, ny: ti.i32, cell_start, cell_ids, r_list, nbr, k0: ti.i32,
                write: ti.template(), trash: ti.i32, limit: ti.i32) -> ti.i32:
-    """Visit the 3x3 cells around particle i in a fixed order; count the j != i
-    within r_list and, with ``write``, store the first ``limit`` of them at nbr[k0], nbr[k0 + 1], ..."""
+    """Visit the 3x3 cells around particle i in a fixed order (rows dy = -1, 0, 1, each from
+    dx = -1 to 1); count the j != i within r_list and, with ``write``, store the first ``limit``
+    of them at nbr[k0], nbr[k0 + 1], ...  The three cells of a row are consecutive in the cell
+    numbering, so their particles are one run of cell_ids: one loop per row, not per cell."""
     n = 0
     cx, cy = cell_xy(pos[i], origin, inv_h, nx, ny)
+    x_lo, x_hi = ti.max(cx - 1, 0), ti.min(cx + 1, nx - 1)
     for dy in range(-1, 2):
-        for dx in range(-1, 2):
-            ux, uy = cx + dx, cy + dy
-            if 0 <= ux < nx and 0 <= uy < ny:
-                c = uy * nx + ux
-                for s in range(cell_start[c], cell_start[c + 1]):
-                    j = cell_ids[s]
-                    x_ij = pos[j] - pos[i]
-                    ok = j != i and x_ij.dot(x_ij) < r_list * r_list
-                    if ti.static(write):
-                        # branchless store: a rejected j goes to the spare last slot, which no
-                        # list uses (capacity > total); a branchy store measured 3x the count pass
-                        nbr[ti.select(ok and n < limit, k0 + n, trash)] = j
-                    n += ti.cast(ok, ti.i32)  # branchless count: a branchy list fill measured 2.5x slower
+        uy = cy + dy
+        if 0 <= uy < ny:
+            for s in range(cell_start[uy * nx + x_lo], cell_start[uy * nx + x_hi + 1]):
+                j = cell_ids[s]
+                x_ij = pos[j] - pos[i]
+                ok = j != i and x_ij.dot(x_ij) < r_list * r_list
+                if ti.static(write):
+                    # branchless store: a rejected j goes to the spare last slot, which no
+                    # list uses (capacity > total); a branchy store measured 3x the count pass
+                    nbr[ti.select(ok and n < limit, k0 + n, trash)] = j
+                n += ti.cast(ok, ti.i32)  # branchless count: a branchy list fill measured 2.5x slower
     return n
 
 
@@ -151,6 +170,18 @@ def fill_neighbours(pos: ti.template(), kind: ti.template(), origin: ti.math.vec
 
 
 @ti.kernel
+def lead_positions(pos: ti.template(), vel: ti.template(), t_lead: float, cap: float, out: ti.template()):
+    """out_i = x_i + t_lead u_i, the shift shortened to ``cap`` (m) where it is longer: where each
+    particle is expected t_lead (s) on (the build's reference, module docstring)."""
+    for i in pos:
+        s = t_lead * vel[i]
+        n = s.norm()
+        if n > cap:
+            s *= cap / n
+        out[i] = pos[i] + s
+
+
+@ti.kernel
 def max_displacement(pos: ti.template(), pos_ref: ti.template(), kind: ti.template()) -> float:
     """Largest distance (m) any active particle moved since the last build."""
     d2 = 0.0
@@ -189,6 +220,7 @@ class NeighbourList:
         self.stride = capacity_per_particle  # slots per particle of the one-walk build's rows
         self.scratch = ti.field(ti.i32, n * self.stride + 1)
         self.pos_ref = ti.Vector.field(2, real, n)
+        self.pos_lead = ti.Vector.field(2, real, n)
         # the short list: the same rows cut to r_short (m), for the stages of short reach
         self.r_short = float(r_short) if r_short is not None and r_short < self.r_list else None
         if self.r_short is not None:
@@ -203,11 +235,15 @@ class NeighbourList:
     def _grid_args(self):
         return (ti.math.vec2(*self.origin), 1.0 / self.h, self.nx, self.ny, self.cell_start, self.cell_ids)
 
-    def build(self, pos, kind) -> None:
-        """Rebuild the list at the current positions: one walk of the cells into fixed-stride
+    def build(self, pos, kind, vel=None, dt: float = 0.0) -> None:
+        """Rebuild the list at the current positions, led by vel over dt (s) where given (module
+        docstring): one walk of the cells into fixed-stride
         rows (``fill_strided``), then packed into CSR; where a particle has more neighbours than
         the stride, the two-walk build (count, then fill) for this once and a wider stride from then
         on.  Both give the same lists in the same order."""
+        if vel is not None and dt > 0.0:
+            lead_positions(pos, vel, LEAD_STEPS * dt, LEAD_CAP * self.skin, self.pos_lead)
+            pos = self.pos_lead
         bin_particles(pos, kind, *self._grid_args())
         fill_strided(pos, kind, *self._grid_args(), self.r_list, self.stride, self.scratch, self.count,
                      self.pos_ref)
@@ -249,11 +285,12 @@ class NeighbourList:
             return self.start_s, self.nbr_s
         return self.start, self.nbr
 
-    def update(self, pos, kind) -> bool:
-        """Rebuild if some particle moved more than skin/2 since the last build, or the
-        list is stale (a particle was deactivated and must leave every list)."""
+    def update(self, pos, kind, vel=None, dt: float = 0.0) -> bool:
+        """Rebuild if some particle is more than skin/2 from its reference (its position at the
+        last build, plus the lead where vel and dt were given: module docstring), or the list is
+        stale (a particle was deactivated and must leave every list)."""
         if self.builds == 0 or self.stale or 2.0 * max_displacement(pos, self.pos_ref, kind) >= self.skin:
-            self.build(pos, kind)
+            self.build(pos, kind, vel, dt)
             return True
         return False
 
