@@ -19,7 +19,7 @@ within skin/2 of its reference; at the build each is within LEAD_CAP skin < skin
 particle moving on at u stays valid until it is skin/2 past it, nearly twice the travel of a
 reference at x_i.  Measured (``neighbour_builds`` in the manifest): the 2 mm pipe, 1 s, 761 ->
 483 builds in 2,477 steps; the 2 mm dam break 900 -> 474 in 1,055; the paper preset with
---dt auto, 0.3 s, 1,308 -> 829 in 2,160 (there a build was due nearly every step).  The lists
+--dt auto, 0.3 s, 1,218 -> 749 in 2,154 (there a build was due nearly every step).  The lists
 hold other pairs, in another order, so sums change at round-off.
 
 Determinism: the cell binning is a serial counting sort in particle order, and
