@@ -14,6 +14,14 @@ Stage 5 of the step, split as in PySPH's pressure solvers:
                    Jacobi; ``cg_path``, automatic on GPU backends)
        store       p = the solution (negative values clamped if asked)
 
+The pair cache.  With the mixed source and re_grad = re_lap (the defaults), the divergence
+(5a), the matrix fill (5b) and the pressure gradient (stage 6) walk the same list at the same
+positions x* with the same radius and weight: 5a keeps w_ij / r_ij^2 of every list slot
+(``pair_f``), and 5b (w_ij = pair_f r_ij^2) and 6 read it instead of a square root and a
+division per pair.  The paper preset, dt = 1.4e-4 s: fill + gradient + divergence 11.4 ->
+10.9 ms a step (the divergence pays 0.5 ms for the store); the same terms to round-off
+(tests/test_operators.py).
+
 The formulas are in ``kernels/pressure.py``; the unknowns are the fluid and
 pressure-wall particles not judged at the free surface (``is_unknown`` there,
 ``unknowns`` here on the host).  Everything here is f64 whatever the
@@ -94,6 +102,9 @@ class PressureSystem:
             nb = (count + linsolve_parallel.BLOCK - 1) // linsolve_parallel.BLOCK
             self.cg_partial = ti.field(ti.f64, (nb, 3))  # block partial sums of the dot products
             self.cg_scalars = ti.field(ti.f64, 5)
+        # the pair cache: w / r^2 of every list slot at x*, kept by the divergence for the matrix fill and the
+        # pressure gradient where all three take the same radius and weight (mixed source, re_grad = re_lap)
+        self.keeps_pairs = const.source == "mixed" and const.r_grad == const.r_lap
         self.deflated = solver.deflation and solver.precond == "ssor" and self.path == "serial"
         if self.deflated:
             self.deflated = self._alloc_coarse(count, nl, const.r_coarse)
@@ -122,17 +133,26 @@ class PressureSystem:
         return True
 
     def _alloc_matrix(self) -> None:
+        """Storage in the neighbour list's slots: A's off-diagonals and the pair cache."""
+        from . import backend
+
         self.a_capacity = self.nl.capacity
         self.a_col = ti.field(ti.i32, self.a_capacity)
         self.a_val = ti.field(ti.f64, self.a_capacity)
+        self.pair_f = ti.field(backend.real(), self.a_capacity) if self.keeps_pairs else self.a_val  # 1/m^2
+
+    def _fit_list(self) -> None:
+        if self.a_capacity != self.nl.capacity:  # the neighbour list grew
+            self._alloc_matrix()
 
     # 5a
     def source(self, s: ParticleState, dt: float) -> None:
         """b from the number density n* and, for the mixed source, the velocity divergence at u*."""
         c, nl = self.const, self.nl
+        self._fit_list()
         if c.source == "mixed":
             pressure.velocity_divergence(s.pos, s.vel, s.kind, nl.start, nl.nbr, c.r_grad, self.wk, c.c_div,
-                                         self.wall, s.div)
+                                         self.wall, s.div, self.keeps_pairs, self.pair_f)
         coef_pnd, coef_div = c.source_coefficients(dt)
         pressure.source_term(s.kind, s.surface, s.pnd, s.div, c.n0_pnd, coef_pnd, coef_div, self.fs, self.wall,
                              self.b)
@@ -141,11 +161,10 @@ class PressureSystem:
     def assemble(self, s: ParticleState, dt: float) -> None:
         """A's off-diagonals (in the neighbour-list slots) and diagonal."""
         c, nl = self.const, self.nl
-        if self.a_capacity != nl.capacity:  # the neighbour list grew
-            self._alloc_matrix()
+        self._fit_list()
         pressure.fill_matrix(s.pos, s.kind, s.surface, nl.start, nl.nbr, c.r_lap, self.wk, c.c_lap,
                              c.diagonal_extra(dt), self.fs, self.wall, c.n0_lap, self.spp_w, self.a_lo, self.a_len,
-                             self.a_col, self.a_val, self.diag)
+                             self.a_col, self.a_val, self.diag, self.keeps_pairs, self.pair_f)
         if self.grad_w is not None:  # wall_pressure = neumann: the walls' condition, into b
             pressure.wall_neumann_rhs(s.pos, s.vel, s.kind, nl.start, nl.nbr, c.r_lap, self.wk, c.c_lap,
                                       c.rho / dt, self.rho_g, self.grad_w, self.b)

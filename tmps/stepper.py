@@ -1,7 +1,8 @@
 """The MPS time step: the numbered algorithm, one named stage each.
 
-    1  neighbours        Verlet list at x^n (rebuilt when a particle moved skin/2), and
-                         its rows cut to the short stages' reach
+    1  neighbours        Verlet list at x^n (rebuilt when a particle is skin/2 from where
+                         the last build put it: its position then, led by its velocity),
+                         and its rows cut to the short stages' reach
     2  explicit          viscosity and gravity -> acceleration      (eqs. 3, 5)
     2a surface tension   + surface-tension acceleration (scenes with sigma > 0;
                          uses the surface flags of the previous step's stage 4)
@@ -105,7 +106,8 @@ class Solver:
 
     # -- stages -----------------------------------------------------------
     def refresh_neighbours(self, dt: float) -> None:
-        """Stages 1, 2c, 3a: rebuild the list if a particle moved more than skin/2 since its build."""
+        """Stages 1, 2c, 3a: rebuild the list if a particle is more than skin/2 from its reference,
+        the new one built ahead of the flow by the velocities and dt (``kernels/neighbours.py``)."""
         self.nl.update(self.state.pos, self.state.kind, self.state.vel, dt)
 
     def explicit_acceleration(self) -> None:
@@ -154,10 +156,12 @@ class Solver:
         return self.pressure.solve(self.state)
 
     def correct(self, dt: float) -> None:
-        """Stage 6: u^{n+1} = u* - (dt/rho) <grad p>, x^{n+1} = x* + dt (u^{n+1} - u*) (eq. 4)."""
-        s, nl, c = self.state, self.nl, self.const
+        """Stage 6: u^{n+1} = u* - (dt/rho) <grad p>, x^{n+1} = x* + dt (u^{n+1} - u*) (eq. 4);
+        w / r^2 from the pressure system's pair cache where it holds the gradient's weight."""
+        s, nl, c, ps = self.state, self.nl, self.const, self.pressure
+        cached = ps.keeps_pairs and self.wk_grad == self.wk
         correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, c.r_grad, self.wk_grad, self.gradient,
-                                     c.gradient_coefficient(dt), s.dvel)
+                                     c.gradient_coefficient(dt), s.dvel, cached, ps.pair_f)
         correction.apply_velocity_change(s.pos, s.vel, s.kind, s.dvel, dt)
 
     def boundary_and_health(self, dt: float, solve: SolveInfo) -> StepStats:

@@ -35,12 +35,24 @@ from ..kinds import DUMMY, FLUID
 GRADIENTS = {"pmin": 0, "sum": 1}
 
 
+@ti.func
+def pair_factor(r2, re, wk: ti.template(), cached: ti.template(), pair_f, k):
+    """w / r^2 of list slot k: from the pair cache, or computed (``weight.w_over_r2``)."""
+    out = 0.0
+    if ti.static(cached):
+        out = pair_f[k]
+    else:
+        out = w_over_r2(r2, re, wk)
+    return out
+
+
 @ti.kernel
 def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(), start: ti.template(),
                       nbr: ti.template(), re: float, wk: ti.template(), form: ti.template(), c_grad: float,
-                      dvel: ti.template()):
+                      dvel: ti.template(), cached: ti.template(), pair_f: ti.template()):
     """dvel_i = -c_grad sum_j P_ij x_ij w_ij / r_ij^2;  c_grad = (dt/rho) d/n0;
-    form = GRADIENTS[name] (module docstring)."""
+    form = GRADIENTS[name] (module docstring).  With ``cached`` w_ij / r_ij^2 is the pair cache's
+    pair_f[k] (``pressure.velocity_divergence``, same list, positions, radius and weight)."""
     for i in pos:
         du = ti.Vector([0.0, 0.0])
         if kind[i] == FLUID:
@@ -57,7 +69,7 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
                         r2 = x_ij.dot(x_ij)
                         if r2 < re * re:
                             p_hat = ti.min(p_hat, p[j])
-                            f = x_ij * w_over_r2(r2, re, wk)
+                            f = x_ij * pair_factor(r2, re, wk, cached, pair_f, k)
                             g += p[j] * f
                             f_sum += f
                 g -= p_hat * f_sum
@@ -68,7 +80,7 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
                     r2 = x_ij.dot(x_ij)
                     if r2 > 0.0:
                         p_j = p[i] if kind[j] == DUMMY else p[j]  # a dummy mirrors p_i
-                        g += (p[i] + p_j) * x_ij * w_over_r2(r2, re, wk)
+                        g += (p[i] + p_j) * x_ij * pair_factor(r2, re, wk, cached, pair_f, k)
             du = -c_grad * g
         dvel[i] = du
 

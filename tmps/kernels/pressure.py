@@ -82,12 +82,14 @@ def is_unknown(kind, surface, i, fs: ti.template(), wall: ti.template()):
 @ti.kernel
 def velocity_divergence(pos: ti.template(), vel: ti.template(), kind: ti.template(), start: ti.template(),
                         nbr: ti.template(), re: float, wk: ti.template(), c_div: float, wall: ti.template(),
-                        div: ti.template()):
+                        div: ti.template(), keep: ti.template(), pair_f: ti.template()):
     """<div u>_i = (d/n0) sum_j (u_j - u_i) . x_ij w_ij / r_ij^2 over all neighbours (1/s).
 
     c_div = d/n0 at re.  The MPS divergence (Koshizuka and Oka 1996), used by
     the mixed source term.  wall = WALL_PRESSURES[name]: with neumann a fluid particle's wall
-    and dummy neighbours count as moving with it (module docstring)."""
+    and dummy neighbours count as moving with it (module docstring).  With ``keep`` each list
+    slot k of a fluid or wall row also keeps its pair factor pair_f[k] = w_ij / r_ij^2
+    (``PressureSystem``'s pair cache: the matrix fill and the pressure gradient read it)."""
     for i in pos:
         s = 0.0
         if kind[i] == FLUID or kind[i] == WALL:
@@ -95,12 +97,14 @@ def velocity_divergence(pos: ti.template(), vel: ti.template(), kind: ti.templat
                 j = nbr[k]
                 x_ij = pos[j] - pos[i]
                 r2 = x_ij.dot(x_ij)
-                if r2 > 0.0:
-                    u_j = vel[j]
-                    if ti.static(wall == WALL_PRESSURES["neumann"]):
-                        if kind[i] == FLUID and kind[j] != FLUID:
-                            u_j = vel[i]
-                    s += (u_j - vel[i]).dot(x_ij) * w_over_r2(r2, re, wk)
+                f = w_over_r2(r2, re, wk)  # 0 at r = 0 and from re on
+                if ti.static(keep):
+                    pair_f[k] = f
+                u_j = vel[j]
+                if ti.static(wall == WALL_PRESSURES["neumann"]):
+                    if kind[i] == FLUID and kind[j] != FLUID:
+                        u_j = vel[i]
+                s += (u_j - vel[i]).dot(x_ij) * f
         div[i] = c_div * s
 
 
@@ -127,7 +131,8 @@ def source_term(kind: ti.template(), surface: ti.template(), nd: ti.template(), 
 def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(), start: ti.template(),
                 nbr: ti.template(), re: float, wk: ti.template(), c_lap: ti.f64, diag_extra: ti.f64,
                 fs: ti.template(), wall: ti.template(), n0: float, spp_w: ti.template(), a_lo: ti.template(),
-                a_len: ti.template(), a_col: ti.template(), a_val: ti.template(), diag: ti.template()):
+                a_len: ti.template(), a_col: ti.template(), a_val: ti.template(), diag: ti.template(),
+                cached: ti.template(), pair_f: ti.template()):
     """The off-diagonals of A and its diagonal ``diag``.
 
     Row i's off-diagonals sit in the slots of its neighbour list: the a_lo[i]
@@ -142,7 +147,9 @@ def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(),
     diagonal only (module docstring; Tsuruta, Khayyer and Gotoh 2015).  Its u_s = u_i,
     so it drops out of the viscosity and the divergence; it is left out of the pressure
     gradient, where its w_s / r_s stands in for a missing sum of w / r and over-pushes
-    (measured: the still tank blows up).  n0 is n0 at re."""
+    (measured: the still tank blows up).  n0 is n0 at re.  With ``cached`` the weights come
+    from the pair cache, w_ij = pair_f[k] r_ij^2 (``velocity_divergence``, same list, positions,
+    radius and weight): no square root or division per pair."""
     for i in pos:
         lo = start[i]  # next lower slot, filled upward
         hi = start[i + 1]  # one past the next upper slot, filled downward
@@ -151,19 +158,21 @@ def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(),
             n_all = 0.0
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
+                x_ij = pos[j] - pos[i]
+                r2 = x_ij.dot(x_ij)
+                w_ij = 0.0
+                if ti.static(cached):
+                    w_ij = pair_f[k] * r2
+                else:
+                    w_ij = w(ti.sqrt(r2), re, wk)
                 if ti.static(fs == FREE_SURFACES["spp"]):
-                    if kind[j] == DUMMY:
-                        n_all += w((pos[j] - pos[i]).norm(), re, wk)
+                    n_all += w_ij  # every active neighbour, dummies included
                 if kind[j] != DUMMY:
-                    r_ij = (pos[j] - pos[i]).norm()
-                    w_ij = w(r_ij, re, wk)
-                    if ti.static(fs == FREE_SURFACES["spp"]):
-                        n_all += w_ij
                     a_ij = c_lap * ti.cast(w_ij, ti.f64)
                     mirrored = False  # a wall neighbour under wall = neumann: a constant, in b
                     if ti.static(wall == WALL_PRESSURES["neumann"]):
                         mirrored = kind[j] == WALL
-                    if r_ij < re and not mirrored:
+                    if r2 < re * re and not mirrored:
                         d += a_ij
                         if is_unknown(kind, surface, j, fs, wall):
                             if j < i:
