@@ -196,7 +196,7 @@ class Solver:
     # -- the step ---------------------------------------------------------
     def initialise(self) -> None:
         """Neighbours, number density and surface flags of the initial state."""
-        self.nl.build(self.state.pos, self.state.kind)
+        self.nl.build(self.state.pos, self.state.kind, self.state.vel, 0.0)
         self.number_density()
         self.judge_surface()
         self.surface_prev.copy_from(self.state.surface)

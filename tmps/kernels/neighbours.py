@@ -241,7 +241,7 @@ class NeighbourList:
         rows (``fill_strided``), then packed into CSR; where a particle has more neighbours than
         the stride, the two-walk build (count, then fill) for this once and a wider stride from then
         on.  Both give the same lists in the same order."""
-        if vel is not None and dt > 0.0:
+        if vel is not None:  # dt = 0 (the first build): the lead kernel compiles, the list is built at x
             lead_positions(pos, vel, LEAD_STEPS * dt, LEAD_CAP * self.skin, self.pos_lead)
             pos = self.pos_lead
         bin_particles(pos, kind, *self._grid_args())
