@@ -19,7 +19,7 @@ within skin/2 of its reference; at the build each is within LEAD_CAP skin < skin
 particle moving on at u stays valid until it is skin/2 past it, nearly twice the travel of a
 reference at x_i.  Measured (``neighbour_builds`` in the manifest): the 2 mm pipe, 1 s, 761 ->
 483 builds in 2,477 steps; the 2 mm dam break 900 -> 474 in 1,055; the paper preset with
---dt auto, 0.3 s, 1,218 -> 749 in 2,154 (there a build was due nearly every step).  The lists
+--dt auto, 0.3 s, 1,218 -> 762 in 2,154 (there a build was due nearly every step).  The lists
 hold other pairs, in another order, so sums change at round-off.
 
 Determinism: the cell binning is a serial counting sort in particle order, and
@@ -183,7 +183,8 @@ def lead_positions(pos: ti.template(), vel: ti.template(), t_lead: float, cap: f
 
 @ti.kernel
 def max_displacement(pos: ti.template(), pos_ref: ti.template(), kind: ti.template()) -> float:
-    """Largest distance (m) any active particle moved since the last build."""
+    """Largest distance (m) of any active particle from its reference (its place at the last
+    build, led by its velocity: module docstring)."""
     d2 = 0.0
     for i in pos:
         if kind[i] != DEACTIVATED:
