@@ -163,8 +163,10 @@ def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(),
                 w_ij = 0.0
                 if ti.static(cached):
                     w_ij = pair_f[k] * r2
-                else:
-                    w_ij = w(ti.sqrt(r2), re, wk)
+                elif ti.static(fs == FREE_SURFACES["spp"]):
+                    w_ij = w(ti.sqrt(r2), re, wk)  # every neighbour: the space potential's n_i
+                elif kind[j] != DUMMY:
+                    w_ij = w(ti.sqrt(r2), re, wk)  # dummies take no part in A
                 if ti.static(fs == FREE_SURFACES["spp"]):
                     n_all += w_ij  # every active neighbour, dummies included
                 if kind[j] != DUMMY:
