@@ -41,15 +41,15 @@ def main(argv=None) -> int:
     for _ in range(a.steps):
         s.step(a.dt)
     # the next step up to its solve (Solver.step's stages 1 to 5c)
-    s.refresh_neighbours()
+    s.refresh_neighbours(a.dt)
     s.explicit_acceleration()
     if s.surface_tension is not None:
         s.add_surface_tension()
     s.predict(a.dt)
     if scene.numerics.collision.enabled:
-        s.refresh_neighbours()
+        s.refresh_neighbours(a.dt)
         s.collide(a.dt)
-    s.refresh_neighbours()
+    s.refresh_neighbours(a.dt)
     s.number_density()
     s.judge_surface()
     s.build_pressure_equation(a.dt)
