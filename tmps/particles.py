@@ -44,14 +44,20 @@ class ParticleState:
 
     def host(self) -> dict[str, np.ndarray]:
         """numpy copies of the state, named as in the snapshot files."""
-        return {
-            "pos": self.pos.to_numpy().astype(np.float64),
-            "vel": self.vel.to_numpy().astype(np.float64),
-            "p": self.p.to_numpy().astype(np.float64),
-            "n": self.pnd.to_numpy().astype(np.float64),
-            "kind": self.kind.to_numpy().astype(np.int8),
-            "surface": self.surface.to_numpy().astype(bool),
-        }
+        return self.host_and_max_speed()[0]
+
+    def host_and_max_speed(self) -> tuple[dict[str, np.ndarray], float]:
+        """``host()`` and max |u| over fluid particles (m/s), from one kernel launch
+        (``kernels.diagnostics.host_copy``)."""
+        from .kernels.diagnostics import host_copy
+
+        n = self.count
+        out = {"pos": np.empty((n, 2)), "vel": np.empty((n, 2)), "p": np.empty(n), "n": np.empty(n),
+               "kind": np.empty(n, np.int8), "surface": np.empty(n, np.int8)}
+        umax = host_copy(self.pos, self.vel, self.p, self.pnd, self.kind, self.surface, out["pos"], out["vel"],
+                         out["p"], out["n"], out["kind"], out["surface"])
+        out["surface"] = out["surface"].view(bool)  # 0 or 1
+        return out, float(umax)
 
     def load(self, data: dict[str, np.ndarray]) -> None:
         """Restore from ``host()``-shaped arrays (checkpoints)."""

@@ -29,6 +29,29 @@ def max_fluid_speed(vel: ti.template(), kind: ti.template()) -> float:
 
 
 @ti.kernel
+def host_copy(pos: ti.template(), vel: ti.template(), p: ti.template(), nd: ti.template(), kind: ti.template(),
+              surface: ti.template(), pos_out: ti.types.ndarray(dtype=ti.f64, ndim=2),
+              vel_out: ti.types.ndarray(dtype=ti.f64, ndim=2), p_out: ti.types.ndarray(dtype=ti.f64, ndim=1),
+              nd_out: ti.types.ndarray(dtype=ti.f64, ndim=1), kind_out: ti.types.ndarray(dtype=ti.i8, ndim=1),
+              surface_out: ti.types.ndarray(dtype=ti.i8, ndim=1)) -> float:
+    """The host's copy of the particle state in one launch (series rows, snapshots; the
+    fields' own ``to_numpy`` took one launch each), in f64 whatever the state's precision;
+    returns max |u_i| over fluid particles (m/s), the same reduction as ``max_fluid_speed``."""
+    m = 0.0
+    for i in pos:
+        for d in ti.static(range(2)):
+            pos_out[i, d] = ti.cast(pos[i][d], ti.f64)
+            vel_out[i, d] = ti.cast(vel[i][d], ti.f64)
+        p_out[i] = ti.cast(p[i], ti.f64)
+        nd_out[i] = ti.cast(nd[i], ti.f64)
+        kind_out[i] = ti.cast(kind[i], ti.i8)
+        surface_out[i] = ti.cast(surface[i], ti.i8)
+        if kind[i] == FLUID:
+            ti.atomic_max(m, vel[i].norm())
+    return m
+
+
+@ti.kernel
 def step_end(pos: ti.template(), vel: ti.template(), dvel: ti.template(), p: ti.template(), nd: ti.template(),
              st_acc: ti.template(), kind: ti.template(), surface: ti.template(), surface_prev: ti.template(),
              with_st: ti.template(), mass: ti.f64, dt: ti.f64, lo: ti.math.vec2, hi: ti.math.vec2,

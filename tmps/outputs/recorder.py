@@ -59,17 +59,17 @@ class Recorder:
         """Write whatever is due at the clock's time; ``final``: also the last series row
         and snapshot if not written at this time.  ``wall_s()`` gives the run's wall time."""
         T, t = self.solver.timer, clock.t
-        copy = []  # the host copy of the state, fetched at most once
+        copy = []  # the host copy of the state and its max fluid speed, fetched at most once
 
         def host() -> dict:
             if not copy:
-                copy.append(self.solver.state.host())
+                copy.extend(self.solver.state.host_and_max_speed())
             return copy[0]
 
         with T("output"):
             if self.series_s.due(t) or (final and self.series_s.final_due(t)):
                 self.series_s.written_at = t
-                self.series.add(self._row(clock, host()))
+                self.series.add(self._row(clock, host(), copy[1]))
             if self.snapshot_s.due(t) or (final and self.snapshot_s.final_due(t)):
                 self.snapshot_s.written_at = t
                 self.snaps.write(t, clock.step, host())
@@ -93,11 +93,12 @@ class Recorder:
         self.series.flush()
 
     # -- the parts ------------------------------------------------------------
-    def _row(self, clock, host: dict) -> dict:
+    def _row(self, clock, host: dict, max_speed: float) -> dict:
+        """One series row from the host copy and its max fluid speed (m/s)."""
         sc, solver = self.scene, self.solver
         last, budget, rho, area = solver.last, solver.budget, sc.physics.rho, solver.const.cell_area
         row = {"t": clock.t, "step": clock.step, "dt": clock.dt, "cg_iterations": last.cg_iterations,
-               "cg_residual": last.cg_residual, "max_speed": solver.max_speed(),
+               "cg_residual": last.cg_residual, "max_speed": max_speed,
                "kinetic_energy": obs.kinetic_energy(host, rho, area),
                "potential_energy": obs.potential_energy(host, rho, area, sc.physics.gravity),
                "work_pressure_surface": budget.work_pressure_surface,
