@@ -34,6 +34,7 @@ def main(argv=None) -> int:
 
     scene = _scene_args.load(a, "solve_step", deflation=True)
     backend.init(arch="cpu", precision="f64", threads=1)
+    from tmps.pressure_system import auto_omega
     from tmps.stepper import Solver
 
     s = Solver(scene)
@@ -62,6 +63,7 @@ def main(argv=None) -> int:
                                          ("ssor, cap 0", False, 0), ("ssor deflated, cap 0", True, 0)):
             ps.p_solve.from_numpy(x0)
             ps.deflated = deflated
+            ps.omega = ps.settings.omega or auto_omega(deflated)  # omega = 0: each solver's own
             ps.settings = replace(ps.settings, cg_max_iter=max_iter)
             ti.sync()
             t0 = time.perf_counter()

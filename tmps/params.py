@@ -160,7 +160,9 @@ COMMON: dict[str, Param] = {
     "cg_tol": Param(1.0e-6, "", "CG relative residual tolerance ||b - Ax|| / ||b||", (1.0e-14, 0.1)),
     "precond": Param("ssor", "", "CG preconditioner: ssor (symmetric SOR, Eisenstat's trick; measured 1.6x "
                      "faster per solve than jacobi at 11k particles) or jacobi (diagonal)", choices=("ssor", "jacobi")),
-    "omega": Param(1.4, "", "SSOR relaxation factor", (0.1, 1.99)),
+    "omega": Param(0.0, "", "SSOR relaxation factor; 0 = auto: 1.0 (symmetric Gauss-Seidel) with the deflation, "
+                   "1.4 without (pressure_system.py: the deflated CG's iterations 9.4 -> 8.5 a step on the 2 mm "
+                   "pipe, 10.1 -> 9.0 on the paper preset)", (0.0, 1.99)),
     "deflation": Param(True, "", "deflate the SSOR CG with a coarse space of cell aggregates "
                        "(kernels/linsolve_deflated.py; the serial SSOR solve only: jacobi and the parallel path "
                        "run without it, as does a domain over about 4,500 coarse cells across)"),
@@ -342,7 +344,7 @@ class LinearSolver:
     """The preconditioned CG of the pressure solve."""
 
     precond: str
-    omega: float
+    omega: float  # 0 = auto (PressureSystem.omega)
     cg_tol: float
     cg_max_iter: int
     cg_path: str = "auto"  # auto, serial or parallel

@@ -57,6 +57,16 @@ class SolveInfo:
     initial_residual: float = 0.0  # ||b - A x0|| / ||b|| of the warm start
 
 
+def auto_omega(deflated: bool) -> float:
+    """The SSOR relaxation factor of ``omega = 0``: 1.0 (symmetric Gauss-Seidel) for the deflated
+    CG, 1.4 for SSOR alone.  The deflation removes the smooth error that over-relaxation is for, and
+    what is left is damped best without it: mean CG iterations a step, omega 1.0 / 1.2 / 1.4, 2 mm
+    pipe over 2 s 8.48 / 8.63 / 9.36, paper preset with --dt auto over 0.3 s 8.99 / 9.27 / 10.08
+    (one system from each, scipy prototype: SSOR alone 35 / 31 / 29 and 71 / 55 / 53;
+    benchmarks/results/speed/FINDINGS_fourth_pass.md)."""
+    return 1.0 if deflated else 1.4
+
+
 def solver_path(cg_path: str) -> str:
     """``serial`` or ``parallel`` for the ``cg_path`` setting: ``auto`` is the serial
     solver on the CPU and the parallel one on a GPU backend."""
@@ -108,6 +118,7 @@ class PressureSystem:
         self.deflated = solver.deflation and solver.precond == "ssor" and self.path == "serial"
         if self.deflated:
             self.deflated = self._alloc_coarse(count, nl, const.r_coarse)
+        self.omega = solver.omega or auto_omega(self.deflated)
         self._alloc_matrix()
 
     def _alloc_coarse(self, count: int, nl, h: float) -> bool:
@@ -199,12 +210,12 @@ class PressureSystem:
                                            int(self.coarse_nx <= self.coarse_ny), self.coarse_cell)
             linsolve_deflated.pcg_ssor_deflated(
                 *A, self.b, self.p_solve, self.ssor_xh, self.cg_r, self.cg_z, self.cg_d, self.cg_q, self.ssor_t,
-                st.cg_tol, st.cg_max_iter, st.omega, min(self.coarse_nx, self.coarse_ny), self.coarse_cell, self.coarse_map, self.coarse_agg,
+                st.cg_tol, st.cg_max_iter, self.omega, min(self.coarse_nx, self.coarse_ny), self.coarse_cell, self.coarse_map, self.coarse_agg,
                 self.coarse_az_n, self.coarse_az_col, self.coarse_az_val, self.coarse_band, self.coarse_c0,
                 self.coarse_e, self.info)
         elif st.precond == "ssor":
             linsolve.pcg_ssor(*A, self.b, self.p_solve, self.ssor_xh, self.cg_r, self.cg_z, self.cg_d, self.cg_q,
-                              self.ssor_t, st.cg_tol, st.cg_max_iter, st.omega, self.info)
+                              self.ssor_t, st.cg_tol, st.cg_max_iter, self.omega, self.info)
         else:
             linsolve.pcg_jacobi(nl.start, self.a_len, self.a_col, self.a_val, self.diag, self.b, self.p_solve,
                                 self.cg_r, self.cg_z, self.cg_d, self.cg_q, st.cg_tol, st.cg_max_iter, self.info)
