@@ -1,0 +1,44 @@
+"""The benchmark scripts that take the solver apart (stage by stage, outside ``tmps run``) still
+run against the current solver: a change to a stage's signature broke ``solve_step.py`` once
+unnoticed.  Each runs in its own process (one ``ti.init`` per process) on a coarse dam break."""
+
+import subprocess
+import sys
+
+from conftest import ROOT
+
+SMALL = ["scenes/dam_break.py", "--set", "l0=0.005", "--dt", "4e-4", "--steps", "5"]
+
+
+def _run(script, *args):
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / script), *SMALL, *args], cwd=ROOT,
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    return out.stdout
+
+
+def _table(text, first):
+    """The rows of a markdown table whose first cell is ``first``, as lists of cells."""
+    return [[c.strip() for c in line.strip("|").split("|")] for line in text.splitlines()
+            if line.startswith("| " + first)]
+
+
+def test_solve_step_times_both_solvers_and_their_fixed_cost():
+    text = _run("solve_step.py", "--repeat", "1")
+    rows = {r[0]: r for r in _table(text, "ssor")}
+    assert set(rows) == {"ssor", "ssor deflated", "ssor, cap 0", "ssor deflated, cap 0"}
+    assert int(rows["ssor"][3]) > 0 and int(rows["ssor deflated"][3]) > 0
+    assert int(rows["ssor, cap 0"][3]) == 0
+    assert float(rows["ssor deflated"][4]) <= 1e-6  # the true residual meets the default tolerance
+
+
+def test_omega_prototype_counts_iterations_for_each_omega():
+    text = _run("omega_prototype.py")
+    rows = [r for r in _table(text, "1.") if len(r) == 3]
+    assert [r[0] for r in rows] == ["1.0", "1.2", "1.4", "1.6"], text
+    assert all(0 < int(r[1]) <= int(r[2]) for r in rows)  # the deflation never costs iterations here
+
+
+def test_kernel_profile_lists_the_solver_kernels():
+    text = _run("kernel_profile.py", "--warm", "2")
+    assert "pcg_ssor_deflated" in text and "fill_matrix" in text
