@@ -27,28 +27,7 @@ TOL = 1e-6
 
 def system(a):
     """(A, b, x0, positions) over the unknowns, and the coarse cells' side (m) and origin."""
-    from tmps import backend
-
-    scene = _scene_args.load(a, "omega_prototype")
-    backend.init(arch="cpu", precision="f64", threads=1)
-    from tmps.stepper import Solver
-
-    s = Solver(scene)
-    s.initialise()
-    for _ in range(a.steps):
-        s.step(a.dt)
-    s.refresh_neighbours(a.dt)  # the next step up to its solve (Solver.step's stages 1 to 5c)
-    s.explicit_acceleration()
-    if s.surface_tension is not None:
-        s.add_surface_tension()
-    s.predict(a.dt)
-    if scene.numerics.collision.enabled:
-        s.refresh_neighbours(a.dt)
-        s.collide(a.dt)
-    s.refresh_neighbours(a.dt)
-    s.number_density()
-    s.judge_surface()
-    s.build_pressure_equation(a.dt)
+    _, s = _scene_args.solver_at_a_solve(a, "omega_prototype")
     ps = s.pressure
     A, b = ps.scipy()
     u = np.nonzero(ps.unknowns(s.state))[0]

@@ -30,30 +30,9 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     import taichi as ti
 
-    from tmps import backend
-
-    scene = _scene_args.load(a, "solve_step", deflation=True)
-    backend.init(arch="cpu", precision="f64", threads=1)
+    scene, s = _scene_args.solver_at_a_solve(a, "solve_step", deflation=True)
     from tmps.pressure_system import auto_omega
-    from tmps.stepper import Solver
 
-    s = Solver(scene)
-    s.initialise()
-    for _ in range(a.steps):
-        s.step(a.dt)
-    # the next step up to its solve (Solver.step's stages 1 to 5c)
-    s.refresh_neighbours(a.dt)
-    s.explicit_acceleration()
-    if s.surface_tension is not None:
-        s.add_surface_tension()
-    s.predict(a.dt)
-    if scene.numerics.collision.enabled:
-        s.refresh_neighbours(a.dt)
-        s.collide(a.dt)
-    s.refresh_neighbours(a.dt)
-    s.number_density()
-    s.judge_surface()
-    s.build_pressure_equation(a.dt)
     ps = s.pressure
     x0 = ps.p_solve.to_numpy()
     cap = ps.settings.cg_max_iter
