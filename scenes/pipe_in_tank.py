@@ -34,7 +34,8 @@ that bracket).  The rigid-column equation integrated at the run's large
 amplitude gives 0.461 to 0.466 s, and the oscillatory Stokes layer in the
 pipe adds about 1.5 %.  About 2 minutes
 for 2 s on one core, plus 13 s for the pictures; the paper's l0 = 0.69 mm
-about 13 minutes (``--preset paper --dt auto``, Courant 0.2).
+about 12 minutes (``--preset paper --dt auto``, Courant 0.2; 7 with ``--set courant=0.4``,
+within 2 % of the Courant 0.2 curve).
 
 Variants through the geometry of tmps/geometry.py (``build_general``, whose
 docstring has the sketch): ``tilt`` leans the pipe (degrees from the
