@@ -38,7 +38,12 @@ SCENE = Path(__file__).resolve().parents[1] / "scenes" / "pipe_in_tank.py"
 def first_period(t: np.ndarray, L: np.ndarray, L_rest: float) -> float:
     """The first period (s): twice the time between the column's first fall through its
     rest length L_rest and its next rise through it (the column crosses L_rest at its
-    fastest, so particle noise hardly moves these times); nan if the run ends first."""
+    fastest, so particle noise hardly moves these times); nan if the run ends first.
+    The crossings are taken on L smoothed by a running median of 5 samples: a splash that
+    leaves the column's top and rejoins it moves the measured top for a sample or two (at
+    l0 = 2 mm, w = 10 mm, up by 4.4 mm for 2 samples while falling through L_rest, which
+    read as a period of 0.02 s)."""
+    L = np.median(np.lib.stride_tricks.sliding_window_view(np.pad(L, 2, mode="edge"), 5), axis=1)
     i_peak = int(np.argmax(L))
     down = np.nonzero(L[i_peak:] < L_rest)[0]
     if down.size == 0:
