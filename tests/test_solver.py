@@ -141,30 +141,29 @@ def test_deflation_cuts_the_iterations_and_keeps_the_solution():
     assert np.linalg.norm(x_a - x_b) <= 100 * tol * np.linalg.norm(x_a)
 
 
-def _iterations(steps=20, **values):
-    solver = Solver(small_tank(**values))
-    solver.initialise()
-    total = 0
-    for _ in range(steps):
-        solver.step(2e-4)
-        total += solver.last.cg_iterations
-    return solver, total
-
-
 def test_auto_omega_relaxes_less_with_the_deflation():
     """omega = 0 (the default) picks 1.0 for the deflated CG and 1.4 for SSOR alone, because
     each is where that solver needs fewer iterations: over 20 steps of the small tank the deflated
     CG took 137 iterations at omega 1.0 against 154 at 1.4 (11 % fewer; 2 mm pipe 9 %, paper
-    preset 11 %), SSOR alone 400 against 338.  Asserted with half the measured margin (5 %)."""
-    auto_d, it_auto_d = _iterations(deflation=True)
-    _, it_d10 = _iterations(deflation=True, omega=1.0)
-    _, it_d14 = _iterations(deflation=True, omega=1.4)
-    auto_s, it_auto_s = _iterations(deflation=False)
-    _, it_s10 = _iterations(deflation=False, omega=1.0)
-    assert auto_d.pressure.omega == 1.0 and auto_s.pressure.omega == 1.4
-    assert it_auto_d == it_d10  # the same solver
-    assert it_d10 <= 0.95 * it_d14
-    assert it_auto_s <= 0.95 * it_s10
+    preset 11 %), SSOR alone 400 against 338.  Asserted with half the measured margin (5 %).
+    One solver, rewound to its initial state for each setting (a new one would recompile)."""
+    solver = Solver(small_tank())
+    assert solver.pressure.deflated and solver.pressure.omega == 1.0
+    solver.initialise()
+    start = solver.dump_state()
+
+    def iterations(deflated, omega):
+        solver.restore_state(start)
+        solver.pressure.deflated, solver.pressure.omega = deflated, omega
+        total = 0
+        for _ in range(20):
+            solver.step(2e-4)
+            total += solver.last.cg_iterations
+        return total
+
+    assert iterations(True, 1.0) <= 0.95 * iterations(True, 1.4)
+    assert iterations(False, 1.4) <= 0.95 * iterations(False, 1.0)
+    assert Solver(small_tank(deflation=False)).pressure.omega == 1.4
 
 
 @pytest.mark.parametrize("tol", [1e-6, 1e-12])
