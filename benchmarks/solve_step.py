@@ -31,8 +31,6 @@ def main(argv=None) -> int:
     import taichi as ti
 
     scene, s = _scene_args.solver_at_a_solve(a, "solve_step", deflation=True)
-    from tmps.pressure_system import auto_omega
-
     ps = s.pressure
     x0 = ps.p_solve.to_numpy()
     cap = ps.settings.cg_max_iter
@@ -42,7 +40,6 @@ def main(argv=None) -> int:
                                          ("ssor, cap 0", False, 0), ("ssor deflated, cap 0", True, 0)):
             ps.p_solve.from_numpy(x0)
             ps.deflated = deflated
-            ps.omega = ps.settings.omega or auto_omega(deflated)  # omega = 0: each solver's own
             ps.settings = replace(ps.settings, cg_max_iter=max_iter)
             ti.sync()
             t0 = time.perf_counter()

@@ -1,5 +1,7 @@
 """The pressure equation and its conjugate-gradient solve."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
@@ -154,7 +156,8 @@ def test_auto_omega_relaxes_less_with_the_deflation():
 
     def iterations(deflated, omega):
         solver.restore_state(start)
-        solver.pressure.deflated, solver.pressure.omega = deflated, omega
+        ps = solver.pressure
+        ps.deflated, ps.settings = deflated, replace(ps.settings, omega=omega)
         total = 0
         for _ in range(20):
             solver.step(2e-4)

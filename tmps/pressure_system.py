@@ -118,8 +118,13 @@ class PressureSystem:
         self.deflated = solver.deflation and solver.precond == "ssor" and self.path == "serial"
         if self.deflated:
             self.deflated = self._alloc_coarse(count, nl, const.r_coarse)
-        self.omega = solver.omega or auto_omega(self.deflated)
         self._alloc_matrix()
+
+    @property
+    def omega(self) -> float:
+        """The SSOR relaxation factor: the setting, or with omega = 0 ``auto_omega`` of the solver
+        that runs (derived, so a solver switched to or from the deflation takes its own)."""
+        return self.settings.omega or auto_omega(self.deflated)
 
     def _alloc_coarse(self, count: int, nl, h: float) -> bool:
         """The deflation's coarse grid (cells of side h, in m, over the neighbour grid's box) and its
