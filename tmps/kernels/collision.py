@@ -12,9 +12,10 @@ and x_i moves by dt du_i (applied by correction.apply_velocity_change).
 import taichi as ti
 
 from ..kinds import FLUID
+from .launch import kernel
 
 
-@ti.kernel
+@kernel
 def collision_velocity(pos: ti.template(), vel: ti.template(), kind: ti.template(), start: ti.template(),
                        nbr: ti.template(), r_col: float, restitution: float, dvel: ti.template()):
     """dvel_i from all approaching pairs closer than r_col (m); gathers only."""

@@ -31,6 +31,7 @@ import taichi as ti
 from .weight import w_over_r2
 
 from ..kinds import DUMMY, FLUID
+from .launch import kernel
 
 GRADIENTS = {"pmin": 0, "sum": 1}
 
@@ -46,7 +47,7 @@ def pair_factor(r2, re, wk: ti.template(), cached: ti.template(), pair_f, k):
     return out
 
 
-@ti.kernel
+@kernel
 def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(), start: ti.template(),
                       nbr: ti.template(), re: float, wk: ti.template(), form: ti.template(), c_grad: float,
                       dvel: ti.template(), cached: ti.template(), pair_f: ti.template()):
@@ -85,7 +86,7 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
         dvel[i] = du
 
 
-@ti.kernel
+@kernel
 def apply_velocity_change(pos: ti.template(), vel: ti.template(), kind: ti.template(), dvel: ti.template(),
                           dt: float):
     """u += du, x += dt du for fluid particles (pressure correction and collisions)."""

@@ -9,9 +9,10 @@ import taichi as ti
 from .weight import w
 
 from ..kinds import FLUID, WALL
+from .launch import kernel
 
 
-@ti.kernel
+@kernel
 def number_density(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(),
                    re: float, wk: ti.template(), nd: ti.template()):
     """nd[i] = sum_j w(r_ij, re) (eq. 2); 0 for dummy and deactivated particles."""

@@ -16,9 +16,10 @@ depend on the order.
 import taichi as ti
 
 from ..kinds import DEACTIVATED, FLUID, WALL
+from .launch import kernel
 
 
-@ti.kernel
+@kernel
 def max_fluid_speed(vel: ti.template(), kind: ti.template()) -> float:
     """max |u_i| over fluid particles (m/s)."""
     m = 0.0
@@ -28,7 +29,7 @@ def max_fluid_speed(vel: ti.template(), kind: ti.template()) -> float:
     return m
 
 
-@ti.kernel
+@kernel
 def host_copy(pos: ti.template(), vel: ti.template(), p: ti.template(), nd: ti.template(), kind: ti.template(),
               surface: ti.template(), pos_out: ti.types.ndarray(dtype=ti.f64, ndim=2),
               vel_out: ti.types.ndarray(dtype=ti.f64, ndim=2), p_out: ti.types.ndarray(dtype=ti.f64, ndim=1),
@@ -51,7 +52,7 @@ def host_copy(pos: ti.template(), vel: ti.template(), p: ti.template(), nd: ti.t
     return m
 
 
-@ti.kernel
+@kernel
 def step_end(pos: ti.template(), vel: ti.template(), dvel: ti.template(), p: ti.template(), nd: ti.template(),
              st_acc: ti.template(), kind: ti.template(), surface: ti.template(), surface_prev: ti.template(),
              with_st: ti.template(), mass: ti.f64, dt: ti.f64, lo: ti.math.vec2, hi: ti.math.vec2,

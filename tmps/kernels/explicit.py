@@ -13,9 +13,10 @@ import taichi as ti
 from .weight import w
 
 from ..kinds import FLUID
+from .launch import kernel
 
 
-@ti.kernel
+@kernel
 def explicit_acceleration(pos: ti.template(), vel: ti.template(), kind: ti.template(), start: ti.template(),
                           nbr: ti.template(), re: float, wk: ti.template(), c_visc: float,
                           gravity: ti.math.vec2, acc: ti.template()):
@@ -32,7 +33,7 @@ def explicit_acceleration(pos: ti.template(), vel: ti.template(), kind: ti.templ
         acc[i] = a
 
 
-@ti.kernel
+@kernel
 def add_acceleration(kind: ti.template(), extra: ti.template(), acc: ti.template()):
     """acc_i += extra_i (m/s^2) for fluid particles: a force stage's output, e.g. surface tension (eq. 6)."""
     for i in acc:
@@ -40,7 +41,7 @@ def add_acceleration(kind: ti.template(), extra: ti.template(), acc: ti.template
             acc[i] += extra[i]
 
 
-@ti.kernel
+@kernel
 def predict(pos: ti.template(), vel: ti.template(), kind: ti.template(), acc: ti.template(), dt: float):
     """u* = u + dt acc,  x* = x + dt u*  (fluid only; walls are fixed)."""
     for i in pos:

@@ -29,6 +29,8 @@ goal.  All of them compute the true residual at the end and report it.
 
 import taichi as ti
 
+from .launch import kernel
+
 
 @ti.func
 def matvec(a_start, a_len, a_col, a_val, diag, v, out, n: ti.i32):
@@ -104,7 +106,7 @@ def cg_update(x, r, z, d, q, diag, jacobi: ti.template(), inv_omega, rz, n: ti.i
     return rr, rz_new, ok
 
 
-@ti.kernel
+@kernel
 def pcg_jacobi(a_start: ti.template(), a_len: ti.template(), a_col: ti.template(), a_val: ti.template(),
                diag: ti.template(), b: ti.template(), x: ti.template(), r: ti.template(), z: ti.template(),
                d: ti.template(), q: ti.template(), tol: ti.f64, max_iter: ti.i32, info: ti.template()):
@@ -177,7 +179,7 @@ def eisenstat_product(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, v, t,
         q[i] += t[i]
 
 
-@ti.kernel
+@kernel
 def pcg_ssor(a_start: ti.template(), a_lo: ti.template(), a_len: ti.template(), a_col: ti.template(),
              a_val: ti.template(), diag: ti.template(), b: ti.template(), x: ti.template(), xh: ti.template(),
              r: ti.template(), z: ti.template(), d: ti.template(), q: ti.template(), t: ti.template(),

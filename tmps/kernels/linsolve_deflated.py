@@ -39,6 +39,7 @@ import taichi as ti
 
 from .linsolve import cg_update, lower_solve, matvec, norm, residual_norm, ssor_goal, upper_solve
 from .pressure import is_unknown
+from .launch import kernel
 
 MAX_SLOTS = 9  # coarse cells one row of A Z can touch when H >= r_lap: a 3 x 3 block
 CODE_BITS = 16  # a cell code packs (slow << 16) | fast: a neighbour's offset decodes with shifts
@@ -48,7 +49,7 @@ PIVOT_MIN = 1.0e-10  # smallest Cholesky pivot accepted, relative to E's own dia
 MAX_PASSES = 20  # restarts with a tighter goal before the solve gives up on tol
 
 
-@ti.kernel
+@kernel
 def coarse_cells(pos: ti.template(), kind: ti.template(), surface: ti.template(), fs: ti.template(),
                  wall: ti.template(), origin: ti.math.vec2, inv_h: float, ncx: ti.i32, ncy: ti.i32,
                  x_fastest: ti.i32, cell: ti.template()):
@@ -181,7 +182,7 @@ def az_times(az_n, az_col, az_val, e, i):
     return s
 
 
-@ti.kernel
+@kernel
 def pcg_ssor_deflated(a_start: ti.template(), a_lo: ti.template(), a_len: ti.template(), a_col: ti.template(),
                       a_val: ti.template(), diag: ti.template(), b: ti.template(), x: ti.template(),
                       xh: ti.template(), r: ti.template(), z: ti.template(), d: ti.template(), q: ti.template(),

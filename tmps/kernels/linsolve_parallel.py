@@ -30,6 +30,8 @@ solver.  Everything is f64.
 
 import taichi as ti
 
+from .launch import kernel
+
 BLOCK = 64  # rows per partial sum
 
 
@@ -51,7 +53,7 @@ def _sum_partials(partial, nb: ti.i32, c: ti.template()):
     return s
 
 
-@ti.kernel
+@kernel
 def start(a_start: ti.template(), a_len: ti.template(), a_col: ti.template(), a_val: ti.template(),
           diag: ti.template(), b: ti.template(), x: ti.template(), r: ti.template(), z: ti.template(),
           d: ti.template(), partial: ti.template(), scal: ti.template()):
@@ -78,7 +80,7 @@ def start(a_start: ti.template(), a_len: ti.template(), a_col: ti.template(), a_
             scal[c] = _sum_partials(partial, nb, c)
 
 
-@ti.kernel
+@kernel
 def iterate(a_start: ti.template(), a_len: ti.template(), a_col: ti.template(), a_val: ti.template(),
             diag: ti.template(), x: ti.template(), r: ti.template(), z: ti.template(), d: ti.template(),
             q: ti.template(), partial: ti.template(), scal: ti.template()) -> ti.f64:
@@ -127,7 +129,7 @@ def iterate(a_start: ti.template(), a_len: ti.template(), a_col: ti.template(), 
     return scal[1] if scal[3] != 0.0 else -1.0
 
 
-@ti.kernel
+@kernel
 def true_residual(a_start: ti.template(), a_len: ti.template(), a_col: ti.template(), a_val: ti.template(),
                   diag: ti.template(), b: ti.template(), x: ti.template(), partial: ti.template()) -> ti.f64:
     """||b - A x||^2, summed in the fixed block order."""

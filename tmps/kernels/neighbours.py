@@ -35,6 +35,7 @@ import taichi as ti
 from .. import backend
 
 from ..kinds import DEACTIVATED, FLUID, WALL
+from .launch import kernel
 
 # the build's reference positions lead the particles by LEAD_STEPS steps of their own velocity, at
 # most LEAD_CAP skin (under the skin/2 at which the list would be stale at once); module docstring
@@ -50,7 +51,7 @@ def cell_xy(x, origin, inv_h, nx: ti.i32, ny: ti.i32):
     return ti.math.clamp(cx, 0, nx - 1), ti.math.clamp(cy, 0, ny - 1)
 
 
-@ti.kernel
+@kernel
 def bin_particles(pos: ti.template(), kind: ti.template(), origin: ti.math.vec2, inv_h: float,
                   nx: ti.i32, ny: ti.i32, cell_start: ti.template(), cell_ids: ti.template()):
     """Counting sort of active particles into cells (serial, deterministic)."""
@@ -102,7 +103,7 @@ def walk_cells(i, pos, origin, inv_h, nx: ti.i32, ny: ti.i32, cell_start, cell_i
     return n
 
 
-@ti.kernel
+@kernel
 def fill_strided(pos: ti.template(), kind: ti.template(), origin: ti.math.vec2, inv_h: float,
                  nx: ti.i32, ny: ti.i32, cell_start: ti.template(), cell_ids: ti.template(),
                  r_list: float, stride: ti.i32, scratch: ti.template(), count: ti.template(),
@@ -118,7 +119,7 @@ def fill_strided(pos: ti.template(), kind: ti.template(), origin: ti.math.vec2, 
         count[i] = n
 
 
-@ti.kernel
+@kernel
 def compact_strided(scratch: ti.template(), stride: ti.i32, count: ti.template(), start: ti.template(),
                     nbr: ti.template()):
     """nbr[start[i] :] = the count[i] neighbours fill_strided left at scratch[i stride :]."""
@@ -127,7 +128,7 @@ def compact_strided(scratch: ti.template(), stride: ti.i32, count: ti.template()
             nbr[start[i] + m] = scratch[i * stride + m]
 
 
-@ti.kernel
+@kernel
 def filter_strided(pos_ref: ti.template(), start: ti.template(), nbr: ti.template(), r_short: float,
                    stride: ti.i32, scratch: ti.template(), count: ti.template()):
     """The short list from the long one, in its order: the j of i's list within r_short at the
@@ -144,7 +145,7 @@ def filter_strided(pos_ref: ti.template(), start: ti.template(), nbr: ti.templat
         count[i] = n
 
 
-@ti.kernel
+@kernel
 def exclusive_scan(count: ti.template(), start: ti.template()) -> ti.math.ivec2:
     """start[i] = sum_{k<i} count[k]; start[N] = total; returns (total, max count) (serial)."""
     most = 0
@@ -157,7 +158,7 @@ def exclusive_scan(count: ti.template(), start: ti.template()) -> ti.math.ivec2:
     return ti.math.ivec2(start[count.shape[0]], most)
 
 
-@ti.kernel
+@kernel
 def fill_neighbours(pos: ti.template(), kind: ti.template(), origin: ti.math.vec2, inv_h: float,
                     nx: ti.i32, ny: ti.i32, cell_start: ti.template(), cell_ids: ti.template(),
                     r_list: float, start: ti.template(), nbr: ti.template(), pos_ref: ti.template()):
@@ -169,7 +170,7 @@ def fill_neighbours(pos: ti.template(), kind: ti.template(), origin: ti.math.vec
                        nbr.shape[0] - 1, start[i + 1] - start[i])
 
 
-@ti.kernel
+@kernel
 def lead_positions(pos: ti.template(), vel: ti.template(), t_lead: float, cap: float, out: ti.template()):
     """out_i = x_i + t_lead u_i, the shift shortened to ``cap`` (m) where it is longer: where each
     particle is expected t_lead (s) on (the build's reference, module docstring)."""
@@ -181,7 +182,7 @@ def lead_positions(pos: ti.template(), vel: ti.template(), t_lead: float, cap: f
         out[i] = pos[i] + s
 
 
-@ti.kernel
+@kernel
 def max_displacement(pos: ti.template(), pos_ref: ti.template(), kind: ti.template()) -> float:
     """Largest distance (m) of any active particle from its reference (its place at the last
     build, led by its velocity: module docstring)."""

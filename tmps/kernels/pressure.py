@@ -58,6 +58,7 @@ neighbour list (a_col, a_val of the list's capacity, a_len entries per row).
 
 import taichi as ti
 
+from .launch import kernel
 from .weight import w, w_over_r2
 
 from ..kinds import DUMMY, FLUID, WALL
@@ -79,7 +80,7 @@ def is_unknown(kind, surface, i, fs: ti.template(), wall: ti.template()):
     return out
 
 
-@ti.kernel
+@kernel
 def velocity_divergence(pos: ti.template(), vel: ti.template(), kind: ti.template(), start: ti.template(),
                         nbr: ti.template(), re: float, wk: ti.template(), c_div: float, wall: ti.template(),
                         div: ti.template(), keep: ti.template(), pair_f: ti.template()):
@@ -108,7 +109,7 @@ def velocity_divergence(pos: ti.template(), vel: ti.template(), kind: ti.templat
         div[i] = c_div * s
 
 
-@ti.kernel
+@kernel
 def source_term(kind: ti.template(), surface: ti.template(), nd: ti.template(), div: ti.template(), n0: float,
                 coef_pnd: ti.f64, coef_div: ti.f64, fs: ti.template(), wall: ti.template(), b: ti.template()):
     """b_i = coef_pnd (n*_i - n0)/n0 - coef_div <div u*>_i  (Pa/m^2); with the spp
@@ -127,7 +128,7 @@ def source_term(kind: ti.template(), surface: ti.template(), nd: ti.template(), 
         b[i] = v
 
 
-@ti.kernel
+@kernel
 def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(), start: ti.template(),
                 nbr: ti.template(), re: float, wk: ti.template(), c_lap: ti.f64, diag_extra: ti.f64,
                 fs: ti.template(), wall: ti.template(), n0: float, spp_w: ti.template(), a_lo: ti.template(),
@@ -210,7 +211,7 @@ def wall_gradient(u, n, rho_dt, rho_g):
     return rho_dt * u.dot(n) * n + (rho_g - rho_g.dot(n) * n)
 
 
-@ti.kernel
+@kernel
 def wall_neumann_rhs(pos: ti.template(), vel: ti.template(), kind: ti.template(), start: ti.template(),
                      nbr: ti.template(), re: float, wk: ti.template(), c_lap: ti.f64, rho_dt: float,
                      rho_g: ti.math.vec2, grad_w: ti.template(), b: ti.template()):
@@ -240,7 +241,7 @@ def wall_neumann_rhs(pos: ti.template(), vel: ti.template(), kind: ti.template()
         grad_w[i] = gp
 
 
-@ti.kernel
+@kernel
 def wall_pressure_from_fluid(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(),
                              re: float, wk: ti.template(), grad_w: ti.template(), p: ti.template()):
     """wall = neumann, after the solve: p_w = sum_f w (p_f + G_f . x_fw) / sum_f w over the fluid
@@ -262,7 +263,7 @@ def wall_pressure_from_fluid(pos: ti.template(), kind: ti.template(), start: ti.
             p[i] = sp / sw if sw > 0.0 else 0.0
 
 
-@ti.kernel
+@kernel
 def mask_unknowns(kind: ti.template(), surface: ti.template(), fs: ti.template(), wall: ti.template(),
                   x: ti.template()):
     """x_i = 0 where i is not an unknown (Dirichlet p = 0, dummies, deactivated particles; walls
@@ -272,7 +273,7 @@ def mask_unknowns(kind: ti.template(), surface: ti.template(), fs: ti.template()
             x[i] = 0.0
 
 
-@ti.kernel
+@kernel
 def store_pressure(x: ti.template(), kind: ti.template(), clamp_negative: ti.i32, p: ti.template()):
     """p_i = x_i, or max(x_i, 0) with the negative-pressure clamp (textbook MPS)."""
     for i in p:

@@ -22,12 +22,13 @@ deep wall particle always looks half empty.
 import taichi as ti
 
 from ..kinds import FLUID, WALL
+from .launch import kernel
 
 RULES = {"and": 0, "density": 1, "quadrant": 2}
 ROUND_OFF = 1.0e-6  # relative allowance on the annulus radii and the axes
 
 
-@ti.kernel
+@kernel
 def judge_surface(pos: ti.template(), kind: ti.template(), nd: ti.template(), start: ti.template(),
                   nbr: ti.template(), n0: float, beta: float, r_in: float, r_out: float, quad_min: ti.i32,
                   rule: ti.template(), surface: ti.template()):

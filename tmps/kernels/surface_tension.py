@@ -57,6 +57,7 @@ import taichi as ti
 from .weight import w
 
 from ..kinds import DEACTIVATED, FLUID, WALL
+from .launch import kernel
 COS_CONE = 0.7071067811865476  # cos 45 deg: half-angle of the outer-layer scan cone
 # csf: a correction matrix A with |det A| below DET_MIN (tr A / 2)^2 is singular, and kappa = 0 there
 DET_MIN = 1.0e-3
@@ -95,7 +96,7 @@ def beneath(x_ij, r_ij, normal_i, cos_in):
     return -x_ij.dot(normal_i) >= cos_in * r_ij
 
 
-@ti.kernel
+@kernel
 def outer_layer(pos: ti.template(), kind: ti.template(), surface: ti.template(), start: ti.template(),
                 nbr: ti.template(), re_n: float, wk: ti.template(), r_cone: float, outer: ti.template(),
                 normal: ti.template()):
@@ -133,7 +134,7 @@ def outer_layer(pos: ti.template(), kind: ti.template(), surface: ti.template(),
         normal[i] = unit
 
 
-@ti.kernel
+@kernel
 def surface_tension_force(pos: ti.template(), kind: ti.template(), outer: ti.template(), start: ti.template(),
                           nbr: ti.template(), r_st: float, sigma: float, force: ti.template(),
                           partners: ti.template()):
@@ -179,7 +180,7 @@ def surface_tension_force(pos: ti.template(), kind: ti.template(), outer: ti.tem
         partners[i] = count
 
 
-@ti.kernel
+@kernel
 def spread_weights(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(),
                    force: ti.template(), normal: ti.template(), r_s: float, cos_in: float,
                    wsum: ti.template()):
@@ -199,7 +200,7 @@ def spread_weights(pos: ti.template(), kind: ti.template(), start: ti.template()
         wsum[i] = ws
 
 
-@ti.kernel
+@kernel
 def spread_force(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(),
                  force: ti.template(), normal: ti.template(), wsum: ti.template(), r_s: float, cos_in: float,
                  inv_mass: float, st_acc: ti.template()):
@@ -247,7 +248,7 @@ def dw_csf(r, h):
     return out
 
 
-@ti.kernel
+@kernel
 def csf_colour_gradient(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(),
                         h: float, area: float, g_min: float, grad_c: ti.template(), normal: ti.template()):
     """grad_c_i = sum_j A0 grad_i W(x_i - x_j) (1/m; W = Wendland C2 of support h, unit integral), pointing
@@ -270,7 +271,7 @@ def csf_colour_gradient(pos: ti.template(), kind: ti.template(), start: ti.templ
         normal[i] = unit
 
 
-@ti.kernel
+@kernel
 def csf_curvature(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(), h: float,
                   corrected: ti.template(), normal: ti.template(), kappa: ti.template()):
     """kappa_i = div n (1/m) over the neighbours with a normal; 0 where i has no normal.
@@ -306,7 +307,7 @@ def csf_curvature(pos: ti.template(), kind: ti.template(), start: ti.template(),
         kappa[i] = kap
 
 
-@ti.kernel
+@kernel
 def csf_force(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(), h_s: float,
               coef: float, grad_c: ti.template(), normal: ti.template(), kappa: ti.template(),
               kappa_s: ti.template(), st_acc: ti.template()):

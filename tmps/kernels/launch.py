@@ -1,0 +1,146 @@
+"""``@kernel``: ``ti.kernel`` with a cached launch, for the kernels of this package.
+
+Why.  Taichi 1.7 spends 12-35 us of Python on every kernel call before the kernel runs: it
+walks every argument through a chain of type checks to find the compiled instance, then
+sets each scalar through a generic dispatcher (more arguments, more time).  A step makes
+about 28 launches, so at l0 = 2 mm (3,687 particles, 7.7 ms a step) that is about 0.65 ms a
+step, and the whole of a small kernel's time (``benchmarks/results/speed/FINDINGS_fifth_pass.md``).
+
+What.  ``kernel(fn)`` is ``ti.kernel(fn)`` whose calls look the compiled instance up by
+the identities of the template arguments (the fields and static flags), and then only set
+the scalar and vector arguments and launch.  The first call with a new set of template
+arguments goes through Taichi's own path (which compiles the instance) and stores it.
+The same compiled kernel runs with the same arguments, so results are bit for bit those
+of the plain call (``tests/test_launch.py``).
+
+Correctness rests on three things, each kept:
+- an entry holds references to its template arguments, so an identity in a key cannot be
+  reused by another object while the entry lives (Taichi's own instance table keeps them
+  alive too);
+- an entry remembers the Taichi program it was compiled for, and is rebuilt after a new
+  ``ti.init``;
+- anything the cache does not handle (keyword or missing arguments, ndarray or struct
+  arguments, more than ``MAX_ENTRIES`` instances of one kernel, a Taichi other than 1.7,
+  ``$TMPS_PLAIN_LAUNCH`` set) takes Taichi's own path, unchanged.
+"""
+
+from __future__ import annotations
+
+import os
+from operator import itemgetter
+
+import taichi as ti
+from taichi.lang import impl
+
+MAX_ENTRIES = 64  # instances of one kernel cached; beyond, Taichi's own path (template args made per call)
+
+_FLOAT, _INT, _VEC_FLOAT, _VEC_INT = range(4)
+
+
+def _supported() -> bool:
+    """The cached path is written against Taichi 1.7's launch internals; off elsewhere or when asked."""
+    if os.environ.get("TMPS_PLAIN_LAUNCH"):
+        return False
+    return tuple(ti.__version__[:2]) == (1, 7)
+
+
+class Kernel:
+    """A Taichi kernel with the cached launch (module docstring).  ``plain`` is Taichi's own."""
+
+    def __init__(self, fn):
+        self.plain = ti.kernel(fn)
+        self.__name__, self.__doc__, self.__wrapped__ = fn.__name__, fn.__doc__, fn
+        self.cached = _supported()
+        self._entries = {}
+        if self.cached:
+            from taichi.lang.kernel_impl import template
+
+            self._primal = self.plain._primal
+            args = self._primal.arguments
+            self._n = len(args)
+            tpos = [i for i, a in enumerate(args) if isinstance(a.annotation, template)]
+            # the identities of the template arguments, as one tuple, in one C-level call
+            get = itemgetter(*tpos) if tpos else (lambda a: ())
+            self._key = (lambda a: tuple(map(id, get(a)))) if len(tpos) != 1 else (lambda a: (id(get(a)),))
+            self._tpos = tpos
+
+    def __call__(self, *args, **kwargs):
+        if not self.cached or kwargs or len(args) != self._n:
+            return self.plain(*args, **kwargs)
+        key = self._key(args)
+        e = self._entries.get(key)
+        if e is None or e[0] is not _program():
+            e = self._entry(key, args)
+        prog, t_kernel, compiled, setters, ret, sync, _ = e
+        if t_kernel is None:  # arguments the cache does not handle
+            return self.plain(*args)
+        ctx = t_kernel.make_launch_context()
+        for i, slot, how, n in setters:
+            v = args[i]
+            if how == _FLOAT:
+                ctx.set_arg_float((slot,), float(v))
+            elif how == _INT:
+                ctx.set_arg_int((slot,), int(v))
+            elif how == _VEC_FLOAT:
+                for c in range(n):
+                    ctx.set_struct_arg_float((slot, c), float(v[c]))
+            else:
+                for c in range(n):
+                    ctx.set_struct_arg_int((slot, c), int(v[c]))
+        prog.launch_kernel(compiled, ctx)
+        if sync:
+            ti.sync()
+        if ret is None:
+            return None
+        out = [self._primal.construct_kernel_ret(ctx, r, (k,)) for k, r in enumerate(ret)]
+        return out[0] if len(out) == 1 else out
+
+    def _entry(self, key, args):
+        """Compile (Taichi's own path) and store the instance for these template arguments; an entry
+        without a kernel where the cached path does not apply (the caller then takes the plain call)."""
+        from taichi.lang.matrix import MatrixType
+        from taichi.types import primitive_types as pt
+        from taichi.types.utils import is_signed
+        from taichi.lang.util import cook_dtype
+
+        p = self._primal
+        keep = tuple(args[i] for i in self._tpos)  # the identities in the key stay theirs
+        plain = (_program(), None, None, (), None, False, keep)
+        if len(self._entries) >= MAX_ENTRIES:
+            return plain  # not stored
+        setters, slot = [], 0
+        for i, a in enumerate(p.arguments):
+            anno = a.annotation
+            if i in self._tpos:
+                continue
+            if id(anno) in pt.real_type_ids:
+                setters.append((i, slot, _FLOAT, 0))
+            elif id(anno) in pt.integer_type_ids and is_signed(cook_dtype(anno)):
+                setters.append((i, slot, _INT, 0))
+            elif isinstance(anno, MatrixType) and anno.ndim == 1 and anno.dtype in pt.real_types:
+                setters.append((i, slot, _VEC_FLOAT, anno.n))
+            elif (isinstance(anno, MatrixType) and anno.ndim == 1 and anno.dtype in pt.integer_types
+                  and is_signed(cook_dtype(anno.dtype))):
+                setters.append((i, slot, _VEC_INT, anno.n))
+            else:  # ndarrays, structs, matrices, unsigned: Taichi's own path
+                self._entries[key] = plain
+                return plain
+            slot += 1
+        compiled_key = p.ensure_compiled(*args)  # compiles on first use, materialises new fields
+        t_kernel = p.compiled_kernels[compiled_key]
+        prog = _program()
+        compiled = prog.compile_kernel(prog.config(), prog.get_device_caps(), t_kernel)
+        ret = p.return_type
+        sync = ret is not None or p.has_print
+        e = (prog, t_kernel, compiled, tuple(setters), ret, sync, keep)
+        self._entries[key] = e
+        return e
+
+
+def _program():
+    return impl.get_runtime().prog
+
+
+def kernel(fn) -> Kernel:
+    """``@ti.kernel`` with the cached launch (module docstring)."""
+    return Kernel(fn)
