@@ -225,7 +225,7 @@ class PressureSystem:
             linsolve.pcg_jacobi(nl.start, self.a_len, self.a_col, self.a_val, self.diag, self.b, self.p_solve,
                                 self.cg_r, self.cg_z, self.cg_d, self.cg_q, st.cg_tol, st.cg_max_iter, self.info)
         self._store_pressure(s)
-        it, res, b_norm, res0, _, _ = self.info.to_numpy()
+        it, res, b_norm, res0, _, _ = linsolve.solve_info(self.info)
         return SolveInfo(iterations=int(it), residual=float(res), b_norm=float(b_norm),
                          initial_residual=float(res0))
 

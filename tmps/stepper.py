@@ -103,6 +103,7 @@ class Solver:
         # the domain box widened by half a spacing: a fluid particle outside no longer touches it
         h = 0.5 * self.num.l0
         self._inside_lo, self._inside_hi = ti.math.vec2(d.x0 - h, d.y0 - h), ti.math.vec2(d.x1 + h, d.y1 + h)
+        self._gravity = ti.math.vec2(*self.phys.gravity)  # m/s^2
 
     # -- stages -----------------------------------------------------------
     def refresh_neighbours(self, dt: float) -> None:
@@ -114,7 +115,7 @@ class Solver:
         """Stage 2: acc = nu <lap u> + g (viscosity, eq. 5 applied to u; gravity)."""
         s, nl, c = self.state, self.nl, self.const
         explicit.explicit_acceleration(s.pos, s.vel, s.kind, *nl.within(c.r_visc), c.r_visc, self.wk, c.c_visc,
-                                       ti.math.vec2(*self.phys.gravity), s.acc)
+                                       self._gravity, s.acc)
 
     def add_surface_tension(self) -> None:
         """Stage 2a: acc += the surface-tension stage's acceleration (paper III.2)."""

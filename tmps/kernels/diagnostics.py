@@ -56,7 +56,7 @@ def host_copy(pos: ti.template(), vel: ti.template(), p: ti.template(), nd: ti.t
 def step_end(pos: ti.template(), vel: ti.template(), dvel: ti.template(), p: ti.template(), nd: ti.template(),
              st_acc: ti.template(), kind: ti.template(), surface: ti.template(), surface_prev: ti.template(),
              with_st: ti.template(), mass: ti.f64, dt: ti.f64, lo: ti.math.vec2, hi: ti.math.vec2,
-             budget: ti.template()) -> ti.types.vector(4, ti.f64):
+             budget: ti.template()) -> (ti.f64, ti.f64, ti.f64, ti.f64):
     """Stage 7 in one launch and one host read: the energy budget, deactivation and the
     health figures.
 
@@ -104,4 +104,4 @@ def step_end(pos: ti.template(), vel: ti.template(), dvel: ti.template(), p: ti.
             else:
                 ti.atomic_max(umax, vel[i].norm())
                 ti.atomic_max(nmax, nd[i])
-    return ti.Vector([ti.cast(bad, ti.f64), ti.cast(left, ti.f64), ti.cast(umax, ti.f64), ti.cast(nmax, ti.f64)])
+    return ti.cast(bad, ti.f64), ti.cast(left, ti.f64), ti.cast(umax, ti.f64), ti.cast(nmax, ti.f64)

@@ -89,10 +89,11 @@ class Kernel:
                     ctx.set_struct_arg_int((slot, c), int(v[c]))
         prog.launch_kernel(compiled, ctx)
         if sync:
-            ti.sync()
+            prog.synchronize()
         if ret is None:
             return None
-        out = [self._primal.construct_kernel_ret(ctx, r, (k,)) for k, r in enumerate(ret)]
+        out = [getattr(ctx, get)((k,)) if get else self._primal.construct_kernel_ret(ctx, r, (k,))
+               for k, (r, get) in enumerate(ret)]
         return out[0] if len(out) == 1 else out
 
     def _entry(self, key, args):
@@ -132,9 +133,24 @@ class Kernel:
         compiled = prog.compile_kernel(prog.config(), prog.get_device_caps(), t_kernel)
         ret = p.return_type
         sync = ret is not None or p.has_print
+        if ret is not None:  # a scalar's getter found once; compound values through Taichi's own constructor
+            ret = tuple((r, _scalar_getter(r)) for r in ret)
         e = (prog, t_kernel, compiled, tuple(setters), ret, sync, keep)
         self._entries[key] = e
         return e
+
+
+def _scalar_getter(ret_type) -> str:
+    """The name of the launch context's getter of a returned scalar of this type; "" for compound types."""
+    from taichi.lang.util import cook_dtype
+    from taichi.types import primitive_types as pt
+    from taichi.types.utils import is_signed
+
+    if id(ret_type) in pt.real_type_ids:
+        return "get_struct_ret_float"
+    if id(ret_type) in pt.integer_type_ids:
+        return "get_struct_ret_int" if is_signed(cook_dtype(ret_type)) else "get_struct_ret_uint"
+    return ""
 
 
 def _program():

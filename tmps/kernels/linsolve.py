@@ -32,6 +32,13 @@ import taichi as ti
 from .launch import kernel
 
 
+@kernel
+def solve_info(info: ti.template()) -> (ti.f64, ti.f64, ti.f64, ti.f64, ti.f64, ti.f64):
+    """The six figures a solve leaves in ``info``, as returned values: one host read of about 8 us,
+    where ``info.to_numpy()`` costs about 55 us (Taichi 1.7, one core)."""
+    return info[0], info[1], info[2], info[3], info[4], info[5]
+
+
 @ti.func
 def matvec(a_start, a_len, a_col, a_val, diag, v, out, n: ti.i32):
     """out = A v, row i's off-diagonals in a_col/a_val[a_start[i] : a_start[i] + a_len[i]]."""
