@@ -30,12 +30,14 @@ STAGES = (
 
 
 class StageTimer:
-    """Wall time per stage (s), accumulated; ``ti.sync`` makes GPU timings honest."""
+    """Wall time per stage (s), accumulated; ``ti.sync`` at a stage's end makes GPU timings honest
+    (a CPU launch returns when its kernel has run, so there it is skipped: 16 calls a step)."""
 
     def __init__(self, enabled: bool = True):
         self.enabled = enabled
         self.total = {name: 0.0 for name in STAGES}
         self._open = None
+        self._sync = None  # ti.sync, or None on the CPU; looked up at the first timed stage
 
     @contextmanager
     def __call__(self, name: str):
@@ -46,13 +48,13 @@ class StageTimer:
         if not self.enabled:
             yield
             return
-        import taichi as ti
-
+        if self._sync is None:
+            self._sync = _sync_for_timing()
         self._open = name
         t0 = time.perf_counter()
         try:
             yield
-            ti.sync()
+            self._sync()
         finally:
             self.total[name] += time.perf_counter() - t0
             self._open = None
@@ -60,3 +62,13 @@ class StageTimer:
     def reset(self) -> None:
         for name in self.total:
             self.total[name] = 0.0
+
+
+def _sync_for_timing():
+    """``ti.sync`` on GPU backends, where launches are asynchronous; a no-op on the CPU, where a
+    launch returns after its kernel has run (measured: a 450 ms kernel, then 0.1 ms of sync)."""
+    import taichi as ti
+
+    from . import backend
+
+    return (lambda: None) if backend.current().arch == "cpu" else ti.sync
