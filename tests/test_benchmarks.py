@@ -42,3 +42,12 @@ def test_omega_prototype_counts_iterations_for_each_omega():
 def test_kernel_profile_lists_the_solver_kernels():
     text = _run("kernel_profile.py", "--warm", "2")
     assert "pcg_ssor_deflated" in text and "fill_matrix" in text
+
+
+def test_launch_overhead_times_both_launch_paths():
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "launch_overhead.py"), "--calls", "200"],
+                         cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    rows = [r for r in _table(out.stdout, "") if r[0] not in ("kernel", "---")]
+    assert len(rows) == 5, out.stdout
+    assert all(float(r[1]) > 0 and float(r[2]) > 0 for r in rows)

@@ -21,7 +21,8 @@ Correctness rests on three things, each kept:
   ``ti.init``;
 - anything the cache does not handle (keyword or missing arguments, ndarray or struct
   arguments, more than ``MAX_ENTRIES`` instances of one kernel, a Taichi other than 1.7,
-  ``$TMPS_PLAIN_LAUNCH`` set) takes Taichi's own path, unchanged.
+  ``$TMPS_PLAIN_LAUNCH`` set) takes Taichi's own path, unchanged; so do GPU backends, where
+  the cache has not been measured or tested (no GPU has been lent to this project yet).
 """
 
 from __future__ import annotations
@@ -109,6 +110,9 @@ class Kernel:
         plain = (_program(), None, None, (), None, False, keep)
         if len(self._entries) >= MAX_ENTRIES:
             return plain  # not stored
+        if impl.current_cfg().arch not in (ti.x64, ti.arm64):  # measured and tested on the CPU only
+            self._entries[key] = plain
+            return plain
         setters, slot = [], 0
         for i, a in enumerate(p.arguments):
             anno = a.annotation
