@@ -10,5 +10,5 @@ count or scheduling (no float atomics feed the physics).
 
 Kernels are declared with ``@kernel`` from ``launch.py`` rather than ``@ti.kernel``: the same
 Taichi kernel, launched through a cache of its compiled instances, which takes a call from
-12-35 us of Python to 1.5-7 us (``launch.py`` says what it relies on and when it steps aside).
+16-36 us of Python to 1.3-7.8 us (``launch.py`` says what it relies on and when it steps aside).
 """

@@ -1,10 +1,11 @@
 """``@kernel``: ``ti.kernel`` with a cached launch, for the kernels of this package.
 
-Why.  Taichi 1.7 spends 12-35 us of Python on every kernel call before the kernel runs: it
+Why.  Taichi 1.7 spends 16-36 us of Python on every kernel call before the kernel runs: it
 walks every argument through a chain of type checks to find the compiled instance, then
-sets each scalar through a generic dispatcher (more arguments, more time).  A step makes
-about 28 launches, so at l0 = 2 mm (3,687 particles, 7.7 ms a step) that is about 0.65 ms a
-step, and the whole of a small kernel's time (``benchmarks/results/speed/FINDINGS_fifth_pass.md``).
+sets each scalar through a generic dispatcher (more arguments, more time); the cached call
+takes 1.3-7.8 us (``benchmarks/launch_overhead.py``).  A step makes about 28 launches: at
+l0 = 2 mm (3,687 particles) the median step went from 8.0 to 6.6 ms with the cache, the same
+code switched by ``$TMPS_PLAIN_LAUNCH`` (``benchmarks/results/speed/FINDINGS_fifth_pass.md``).
 
 What.  ``kernel(fn)`` is ``ti.kernel(fn)`` whose calls look the compiled instance up by
 the identities of the template arguments (the fields and static flags), and then only set
