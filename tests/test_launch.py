@@ -74,6 +74,7 @@ def test_cached_calls_give_the_plain_calls_results():
             want = a * xs.to_numpy() + k + shift[0] + 2 * shift[1]
             np.testing.assert_allclose(cached, want * want if square else want, rtol=1e-14)
     assert len(affine._entries) == 4  # (x, y) and (x2, y2), each with square False and True
+    assert all(e[1] is not None for e in affine._entries.values())  # floats, ints and a vec2: all cached
 
 
 def test_cached_calls_return_what_the_plain_calls_return():

@@ -37,7 +37,7 @@ class StageTimer:
         self.enabled = enabled
         self.total = {name: 0.0 for name in STAGES}
         self._open = None
-        self._sync = None  # ti.sync, or None on the CPU; looked up at the first timed stage
+        self._sync = None  # ti.sync, or a no-op on the CPU (_sync_for_timing); looked up at the first timed stage
 
     @contextmanager
     def __call__(self, name: str):

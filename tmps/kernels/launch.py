@@ -36,7 +36,7 @@ from taichi.lang import impl
 
 MAX_ENTRIES = 64  # instances of one kernel cached; beyond, Taichi's own path (template args made per call)
 
-_FLOAT, _INT, _VEC_FLOAT, _VEC_INT = range(4)
+_FLOAT, _INT, _VEC_FLOAT = range(3)
 
 
 def _supported() -> bool:
@@ -83,12 +83,9 @@ class Kernel:
                 ctx.set_arg_float((slot,), float(v))
             elif how == _INT:
                 ctx.set_arg_int((slot,), int(v))
-            elif how == _VEC_FLOAT:
-                for c in range(n):
-                    ctx.set_struct_arg_float((slot, c), float(v[c]))
             else:
                 for c in range(n):
-                    ctx.set_struct_arg_int((slot, c), int(v[c]))
+                    ctx.set_struct_arg_float((slot, c), float(v[c]))
         prog.launch_kernel(compiled, ctx)
         if sync:
             prog.synchronize()
@@ -103,8 +100,6 @@ class Kernel:
         without a kernel where the cached path does not apply (the caller then takes the plain call)."""
         from taichi.lang.matrix import MatrixType
         from taichi.types import primitive_types as pt
-        from taichi.types.utils import is_signed
-        from taichi.lang.util import cook_dtype
 
         p = self._primal
         keep = tuple(args[i] for i in self._tpos)  # the identities in the key stay theirs
@@ -119,16 +114,14 @@ class Kernel:
             anno = a.annotation
             if i in self._tpos:
                 continue
-            if id(anno) in pt.real_type_ids:
+            scalar = _scalar_kind(anno)
+            if scalar == "float":
                 setters.append((i, slot, _FLOAT, 0))
-            elif id(anno) in pt.integer_type_ids and is_signed(cook_dtype(anno)):
+            elif scalar == "int":
                 setters.append((i, slot, _INT, 0))
             elif isinstance(anno, MatrixType) and anno.ndim == 1 and anno.dtype in pt.real_types:
                 setters.append((i, slot, _VEC_FLOAT, anno.n))
-            elif (isinstance(anno, MatrixType) and anno.ndim == 1 and anno.dtype in pt.integer_types
-                  and is_signed(cook_dtype(anno.dtype))):
-                setters.append((i, slot, _VEC_INT, anno.n))
-            else:  # ndarrays, structs, matrices, unsigned: Taichi's own path
+            else:  # ndarrays, structs, matrices, integer vectors, unsigned: Taichi's own path
                 self._entries[key] = plain
                 return plain
             slot += 1
@@ -139,22 +132,25 @@ class Kernel:
         ret = p.return_type
         sync = ret is not None or p.has_print
         if ret is not None:  # a scalar's getter found once; compound values through Taichi's own constructor
-            ret = tuple((r, _scalar_getter(r)) for r in ret)
+            ret = tuple((r, _GETTERS.get(_scalar_kind(r), "")) for r in ret)
         e = (prog, t_kernel, compiled, tuple(setters), ret, sync, keep)
         self._entries[key] = e
         return e
 
 
-def _scalar_getter(ret_type) -> str:
-    """The name of the launch context's getter of a returned scalar of this type; "" for compound types."""
+_GETTERS = {"float": "get_struct_ret_float", "int": "get_struct_ret_int", "uint": "get_struct_ret_uint"}
+
+
+def _scalar_kind(t) -> str:
+    """"float", "int" (signed) or "uint" for a Taichi scalar type; "" for anything else."""
     from taichi.lang.util import cook_dtype
     from taichi.types import primitive_types as pt
     from taichi.types.utils import is_signed
 
-    if id(ret_type) in pt.real_type_ids:
-        return "get_struct_ret_float"
-    if id(ret_type) in pt.integer_type_ids:
-        return "get_struct_ret_int" if is_signed(cook_dtype(ret_type)) else "get_struct_ret_uint"
+    if id(t) in pt.real_type_ids:
+        return "float"
+    if id(t) in pt.integer_type_ids:
+        return "int" if is_signed(cook_dtype(t)) else "uint"
     return ""
 
 
