@@ -84,16 +84,17 @@ def test_divergence_of_linear_velocity_is_exact(lattice):
     s, nl, k = solver.state, solver.nl, solver.const
     s.vel.from_numpy(np.stack([3 * pos[:, 0], -pos[:, 1]], axis=1))
     pressure.velocity_divergence(s.pos, s.vel, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk,
-                                 2.0 / k.n0_grad, pressure.WALL_PRESSURES["solve"], s.div, False, s.div)
+                                 2.0 / k.n0_grad, pressure.WALL_PRESSURES["solve"], s.div)
     np.testing.assert_allclose(s.div.to_numpy()[inner], 2.0, rtol=1e-9)
 
 
 @pytest.mark.parametrize("weight", ["paper", "classic"])
 @pytest.mark.parametrize("free_surface", sorted(pressure.FREE_SURFACES))
-def test_pair_cache_gives_the_matrix_and_gradient_of_the_direct_sums(weight, free_surface):
-    """The pair cache (w / r^2 of every list slot, kept by the divergence) gives the matrix fill and
-    the pressure gradient the terms they compute themselves, to round-off, on a disordered block with
-    wall and dummy neighbours; and the stepper takes it in the default setting."""
+def test_pair_cache_gives_the_divergence_matrix_and_gradient_of_the_direct_sums(weight, free_surface):
+    """The one walk that builds the divergence, the matrix and the pair cache (w / r^2 of every list
+    slot) gives the divergence and the matrix of the separate kernels, and through the cache the
+    pressure gradient the terms it computes itself, to round-off, on a disordered block with wall
+    and dummy neighbours; and the stepper takes it in the default setting."""
     solver, pos, inner = make("staggered", weight, gradient_weight=weight, free_surface=free_surface)
     s, nl, k, ps = solver.state, solver.nl, solver.const, solver.pressure
     assert ps.keeps_pairs and solver.wk_grad == solver.wk  # mixed source (default), re_grad = re_lap, one weight
@@ -105,22 +106,27 @@ def test_pair_cache_gives_the_matrix_and_gradient_of_the_direct_sums(weight, fre
     nl.build(s.pos, s.kind)
     solver.number_density()
     solver.judge_surface()
-    div = pressure.velocity_divergence
-    div(s.pos, s.vel, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk, k.c_div, ps.wall, s.div, True, ps.pair_f)
     out = {}
     for cached in (False, True):
-        pressure.fill_matrix(s.pos, s.kind, s.surface, nl.start, nl.nbr, k.r_lap, solver.wk, k.c_lap, 1.0, ps.fs,
-                             ps.wall, k.n0_lap, ps.spp_w, ps.a_lo, ps.a_len, ps.a_col, ps.a_val, ps.diag, cached,
-                             ps.pair_f)
+        if cached:
+            pressure.divergence_and_matrix(s.pos, s.vel, s.kind, s.surface, nl.start, nl.nbr, k.r_lap, solver.wk,
+                                           k.c_div, k.c_lap, 1.0, ps.fs, ps.wall, k.n0_lap, s.div, ps.pair_f,
+                                           ps.spp_w, ps.a_lo, ps.a_len, ps.a_col, ps.a_val, ps.diag)
+        else:
+            pressure.velocity_divergence(s.pos, s.vel, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk, k.c_div,
+                                         ps.wall, s.div)
+            pressure.fill_matrix(s.pos, s.kind, s.surface, nl.start, nl.nbr, k.r_lap, solver.wk, k.c_lap, 1.0,
+                                 ps.fs, ps.wall, k.n0_lap, ps.spp_w, ps.a_lo, ps.a_len, ps.a_col, ps.a_val, ps.diag)
         A, _ = ps.scipy()
         correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk_grad,
                                      solver.gradient, 1.0, s.dvel, cached, ps.pair_f)
-        out[cached] = A, s.dvel.to_numpy()
-    (A0, g0), (A1, g1) = out[False], out[True]
+        out[cached] = A, s.dvel.to_numpy(), s.div.to_numpy()
+    (A0, g0, d0), (A1, g1, d1) = out[False], out[True]
     assert A0.nnz == A1.nnz and np.array_equal(A0.indices, A1.indices)
     np.testing.assert_allclose(A1.data, A0.data, rtol=1e-12, atol=1e-12 * np.abs(A0.data).max())
     np.testing.assert_allclose(g1, g0, rtol=0, atol=1e-12 * np.abs(g0).max())
-    assert np.abs(g0).max() > 0
+    np.testing.assert_allclose(d1, d0, rtol=0, atol=1e-12 * np.abs(d0).max())
+    assert np.abs(g0).max() > 0 and np.abs(d0).max() > 0
 
 
 @ti.kernel

@@ -3,7 +3,8 @@
 Stage 5 of the step, split as in PySPH's pressure solvers:
 
     5a source      b_i from n* and <div u*>          (paper eq. 7; mixed source)
-    5b assembly    A's off-diagonals and diagonal    (eq. 5 as a matrix)
+    5b assembly    A's off-diagonals and diagonal    (eq. 5 as a matrix);
+                   5a's divergence and 5b in one walk with the pair cache
     5c Dirichlet   unknowns outside the set (p = 0 at the free surface with
                    free_surface = dirichlet, dummies, deactivated particles)
                    are zeroed in the warm start; free_surface = spp has no
@@ -16,11 +17,13 @@ Stage 5 of the step, split as in PySPH's pressure solvers:
 
 The pair cache.  With the mixed source and re_grad = re_lap (the defaults), the divergence
 (5a), the matrix fill (5b) and the pressure gradient (stage 6) walk the same list at the same
-positions x* with the same radius and weight: 5a keeps w_ij / r_ij^2 of every list slot
-(``pair_f``), and 5b (w_ij = pair_f r_ij^2) and 6 read it instead of a square root and a
-division per pair.  The paper preset, dt = 1.4e-4 s: fill + gradient + divergence 11.4 ->
-10.9 ms a step (the divergence pays 0.5 ms for the store); the same terms to round-off
-(tests/test_operators.py).
+positions x* with the same radius and weight.  5a and 5b are then one walk
+(``pressure.divergence_and_matrix``: x_ij, r_ij^2 and w_ij / r_ij^2 once per slot, the matrix
+taking w_ij = (w_ij / r_ij^2) r_ij^2), which keeps w_ij / r_ij^2 of every list slot (``pair_f``)
+for stage 6 to read instead of a square root and a division per pair.  The paper preset,
+dt = 1.4e-4 s: divergence + fill 7.3 -> 5.6 ms a step in one walk (sixth pass of issue 12);
+the pair cache had taken fill + gradient + divergence 11.4 -> 10.9 ms; the same terms as the
+separate kernels to round-off (tests/test_operators.py).
 
 The formulas are in ``kernels/pressure.py``; the unknowns are the fluid and
 pressure-wall particles not judged at the free surface (``is_unknown`` there,
@@ -161,26 +164,28 @@ class PressureSystem:
         if self.a_capacity != self.nl.capacity:  # the neighbour list grew
             self._alloc_matrix()
 
-    # 5a
-    def source(self, s: ParticleState, dt: float) -> None:
-        """b from the number density n* and, for the mixed source, the velocity divergence at u*."""
+    # 5a-b
+    def assemble(self, s: ParticleState, dt: float) -> None:
+        """b from the number density n* and, for the mixed source, the velocity divergence at u*;
+        A's off-diagonals (in the neighbour-list slots) and diagonal.  With the pair cache the
+        divergence and the matrix come from one walk (``pressure.divergence_and_matrix``)."""
         c, nl = self.const, self.nl
         self._fit_list()
-        if c.source == "mixed":
-            pressure.velocity_divergence(s.pos, s.vel, s.kind, nl.start, nl.nbr, c.r_grad, self.wk, c.c_div,
-                                         self.wall, s.div, self.keeps_pairs, self.pair_f)
+        if self.keeps_pairs:
+            pressure.divergence_and_matrix(s.pos, s.vel, s.kind, s.surface, nl.start, nl.nbr, c.r_lap, self.wk,
+                                           c.c_div, c.c_lap, c.diagonal_extra(dt), self.fs, self.wall, c.n0_lap,
+                                           s.div, self.pair_f, self.spp_w, self.a_lo, self.a_len, self.a_col,
+                                           self.a_val, self.diag)
+        else:
+            if c.source == "mixed":
+                pressure.velocity_divergence(s.pos, s.vel, s.kind, nl.start, nl.nbr, c.r_grad, self.wk, c.c_div,
+                                             self.wall, s.div)
+            pressure.fill_matrix(s.pos, s.kind, s.surface, nl.start, nl.nbr, c.r_lap, self.wk, c.c_lap,
+                                 c.diagonal_extra(dt), self.fs, self.wall, c.n0_lap, self.spp_w, self.a_lo,
+                                 self.a_len, self.a_col, self.a_val, self.diag)
         coef_pnd, coef_div = c.source_coefficients(dt)
         pressure.source_term(s.kind, s.surface, s.pnd, s.div, c.n0_pnd, coef_pnd, coef_div, self.fs, self.wall,
                              self.b)
-
-    # 5b
-    def assemble(self, s: ParticleState, dt: float) -> None:
-        """A's off-diagonals (in the neighbour-list slots) and diagonal."""
-        c, nl = self.const, self.nl
-        self._fit_list()
-        pressure.fill_matrix(s.pos, s.kind, s.surface, nl.start, nl.nbr, c.r_lap, self.wk, c.c_lap,
-                             c.diagonal_extra(dt), self.fs, self.wall, c.n0_lap, self.spp_w, self.a_lo, self.a_len,
-                             self.a_col, self.a_val, self.diag, self.keeps_pairs, self.pair_f)
         if self.grad_w is not None:  # wall_pressure = neumann: the walls' condition, into b
             pressure.wall_neumann_rhs(s.pos, s.vel, s.kind, nl.start, nl.nbr, c.r_lap, self.wk, c.c_lap,
                                       c.rho / dt, self.rho_g, self.grad_w, self.b)

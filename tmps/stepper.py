@@ -148,7 +148,6 @@ class Solver:
 
     def build_pressure_equation(self, dt: float) -> None:
         """Stages 5a-5c: source, assembly, Dirichlet set."""
-        self.pressure.source(self.state, dt)
         self.pressure.assemble(self.state, dt)
         self.pressure.apply_dirichlet(self.state)
 

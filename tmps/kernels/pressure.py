@@ -80,32 +80,34 @@ def is_unknown(kind, surface, i, fs: ti.template(), wall: ti.template()):
     return out
 
 
+@ti.func
+def divergence_pair(vel, kind, i, j, x_ij, f, wall: ti.template()):
+    """One pair's term (u_j - u_i) . x_ij f of <div u>_i, f = w_ij / r_ij^2; with wall = neumann a fluid
+    particle's wall and dummy neighbours count as moving with it (module docstring)."""
+    u_j = vel[j]
+    if ti.static(wall == WALL_PRESSURES["neumann"]):
+        if kind[i] == FLUID and kind[j] != FLUID:
+            u_j = vel[i]
+    return (u_j - vel[i]).dot(x_ij) * f
+
+
 @kernel
 def velocity_divergence(pos: ti.template(), vel: ti.template(), kind: ti.template(), start: ti.template(),
                         nbr: ti.template(), re: float, wk: ti.template(), c_div: float, wall: ti.template(),
-                        div: ti.template(), keep: ti.template(), pair_f: ti.template()):
+                        div: ti.template()):
     """<div u>_i = (d/n0) sum_j (u_j - u_i) . x_ij w_ij / r_ij^2 over all neighbours (1/s).
 
     c_div = d/n0 at re.  The MPS divergence (Koshizuka and Oka 1996), used by
     the mixed source term.  wall = WALL_PRESSURES[name]: with neumann a fluid particle's wall
-    and dummy neighbours count as moving with it (module docstring).  With ``keep`` each list
-    slot k of a fluid or wall row also keeps its pair factor pair_f[k] = w_ij / r_ij^2
-    (``PressureSystem``'s pair cache: the matrix fill and the pressure gradient read it)."""
+    and dummy neighbours count as moving with it (module docstring).  Where the pair cache is
+    kept, ``divergence_and_matrix`` computes the same sums in the matrix's walk."""
     for i in pos:
         s = 0.0
         if kind[i] == FLUID or kind[i] == WALL:
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
                 x_ij = pos[j] - pos[i]
-                r2 = x_ij.dot(x_ij)
-                f = w_over_r2(r2, re, wk)  # 0 at r = 0 and from re on
-                if ti.static(keep):
-                    pair_f[k] = f
-                u_j = vel[j]
-                if ti.static(wall == WALL_PRESSURES["neumann"]):
-                    if kind[i] == FLUID and kind[j] != FLUID:
-                        u_j = vel[i]
-                s += (u_j - vel[i]).dot(x_ij) * f
+                s += divergence_pair(vel, kind, i, j, x_ij, w_over_r2(x_ij.dot(x_ij), re, wk), wall)  # 0 at r = 0
         div[i] = c_div * s
 
 
@@ -128,18 +130,66 @@ def source_term(kind: ti.template(), surface: ti.template(), nd: ti.template(), 
         b[i] = v
 
 
+@ti.func
+def matrix_pair(kind, surface, i, j, r2, w_ij, re, c_lap, fs: ti.template(), wall: ti.template(), d, lo, hi,
+                a_col, a_val):
+    """Row i's entry for its neighbour j at r_ij^2 = r2 of weight w_ij (``fill_matrix``): a non-dummy
+    within re adds c_lap w_ij to the diagonal d and, if j is an unknown, -c_lap w_ij at slot lo
+    (j < i, filled upward) or hi - 1 (j > i, filled downward).  Returns the new (d, lo, hi)."""
+    if kind[j] != DUMMY:
+        a_ij = c_lap * ti.cast(w_ij, ti.f64)
+        mirrored = False  # a wall neighbour under wall = neumann: a constant, in b
+        if ti.static(wall == WALL_PRESSURES["neumann"]):
+            mirrored = kind[j] == WALL
+        if r2 < re * re and not mirrored:
+            d += a_ij
+            if is_unknown(kind, surface, j, fs, wall):
+                if j < i:
+                    a_col[lo] = j
+                    a_val[lo] = -a_ij
+                    lo += 1
+                else:
+                    hi -= 1
+                    a_col[hi] = j
+                    a_val[hi] = -a_ij
+    return d, lo, hi
+
+
+@ti.func
+def close_row(i, unknown, d, n_all, c_lap, n0, fs: ti.template(), start, lo, hi, spp_w, a_lo, a_len, a_col, a_val,
+              diag):
+    """Row i's diagonal (d, plus the space potential particle's c_lap w_s with spp; 1 for a
+    non-unknown), and its upper entries moved down to follow the lower ones."""
+    if unknown:
+        if ti.static(fs == FREE_SURFACES["spp"]):
+            ws = ti.max(n0 - n_all, 0.0)
+            spp_w[i] = ws
+            d += c_lap * ti.cast(ws, ti.f64)
+        diag[i] = d
+    else:
+        diag[i] = 1.0
+        if ti.static(fs == FREE_SURFACES["spp"]):
+            spp_w[i] = 0.0
+    n_lo = lo - start[i]
+    n_up = start[i + 1] - hi
+    for m in range(n_up):
+        a_col[lo + m] = a_col[hi + m]
+        a_val[lo + m] = a_val[hi + m]
+    a_lo[i] = n_lo
+    a_len[i] = n_lo + n_up
+
+
 @kernel
 def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(), start: ti.template(),
                 nbr: ti.template(), re: float, wk: ti.template(), c_lap: ti.f64, diag_extra: ti.f64,
                 fs: ti.template(), wall: ti.template(), n0: float, spp_w: ti.template(), a_lo: ti.template(),
-                a_len: ti.template(), a_col: ti.template(), a_val: ti.template(), diag: ti.template(),
-                cached: ti.template(), pair_f: ti.template()):
+                a_len: ti.template(), a_col: ti.template(), a_val: ti.template(), diag: ti.template()):
     """The off-diagonals of A and its diagonal ``diag``.
 
     Row i's off-diagonals sit in the slots of its neighbour list: the a_lo[i]
     entries with j < i first, then those with j > i, a_len[i] in all, at
     a_col/a_val[start[i] : start[i] + a_len[i]], so no counting pass or prefix
-    sum is needed and a triangular sweep reads only its half.
+    sum is needed and a triangular sweep reads only its half (``matrix_pair``, ``close_row``).
     c_lap = 2d/(lambda n0) (1/m^2); diag_extra = alpha rho / dt^2 (1/m^2).
     fs = FREE_SURFACES[name].  With spp the same walk also sums the full geometric
     neighbourhood n_i = sum_j w(r_ij, re) over every active neighbour (fluid, wall and
@@ -148,60 +198,63 @@ def fill_matrix(pos: ti.template(), kind: ti.template(), surface: ti.template(),
     diagonal only (module docstring; Tsuruta, Khayyer and Gotoh 2015).  Its u_s = u_i,
     so it drops out of the viscosity and the divergence; it is left out of the pressure
     gradient, where its w_s / r_s stands in for a missing sum of w / r and over-pushes
-    (measured: the still tank blows up).  n0 is n0 at re.  With ``cached`` the weights come
-    from the pair cache, w_ij = pair_f[k] r_ij^2 (``velocity_divergence``, same list, positions,
-    radius and weight): no square root or division per pair."""
+    (measured: the still tank blows up).  n0 is n0 at re.  Where the pair cache is kept,
+    ``divergence_and_matrix`` builds the same matrix in the divergence's walk."""
     for i in pos:
         lo = start[i]  # next lower slot, filled upward
         hi = start[i + 1]  # one past the next upper slot, filled downward
-        if is_unknown(kind, surface, i, fs, wall):
-            d = diag_extra
-            n_all = 0.0
+        unknown = is_unknown(kind, surface, i, fs, wall)
+        d = diag_extra
+        n_all = 0.0
+        if unknown:
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
                 x_ij = pos[j] - pos[i]
                 r2 = x_ij.dot(x_ij)
                 w_ij = 0.0
-                if ti.static(cached):
-                    w_ij = pair_f[k] * r2
-                elif ti.static(fs == FREE_SURFACES["spp"]):
+                if ti.static(fs == FREE_SURFACES["spp"]):
                     w_ij = w(ti.sqrt(r2), re, wk)  # every neighbour: the space potential's n_i
+                    n_all += w_ij  # every active neighbour, dummies included
                 elif kind[j] != DUMMY:
                     w_ij = w(ti.sqrt(r2), re, wk)  # dummies take no part in A
-                if ti.static(fs == FREE_SURFACES["spp"]):
-                    n_all += w_ij  # every active neighbour, dummies included
-                if kind[j] != DUMMY:
-                    a_ij = c_lap * ti.cast(w_ij, ti.f64)
-                    mirrored = False  # a wall neighbour under wall = neumann: a constant, in b
-                    if ti.static(wall == WALL_PRESSURES["neumann"]):
-                        mirrored = kind[j] == WALL
-                    if r2 < re * re and not mirrored:
-                        d += a_ij
-                        if is_unknown(kind, surface, j, fs, wall):
-                            if j < i:
-                                a_col[lo] = j
-                                a_val[lo] = -a_ij
-                                lo += 1
-                            else:
-                                hi -= 1
-                                a_col[hi] = j
-                                a_val[hi] = -a_ij
-            if ti.static(fs == FREE_SURFACES["spp"]):
-                ws = ti.max(n0 - n_all, 0.0)
-                spp_w[i] = ws
-                d += c_lap * ti.cast(ws, ti.f64)
-            diag[i] = d
-        else:
-            diag[i] = 1.0
-            if ti.static(fs == FREE_SURFACES["spp"]):
-                spp_w[i] = 0.0
-        n_lo = lo - start[i]
-        n_up = start[i + 1] - hi
-        for m in range(n_up):  # move the upper entries down to follow the lower ones
-            a_col[lo + m] = a_col[hi + m]
-            a_val[lo + m] = a_val[hi + m]
-        a_lo[i] = n_lo
-        a_len[i] = n_lo + n_up
+                d, lo, hi = matrix_pair(kind, surface, i, j, r2, w_ij, re, c_lap, fs, wall, d, lo, hi, a_col, a_val)
+        close_row(i, unknown, d, n_all, c_lap, n0, fs, start, lo, hi, spp_w, a_lo, a_len, a_col, a_val, diag)
+
+
+@kernel
+def divergence_and_matrix(pos: ti.template(), vel: ti.template(), kind: ti.template(), surface: ti.template(),
+                          start: ti.template(), nbr: ti.template(), re: float, wk: ti.template(), c_div: float,
+                          c_lap: ti.f64, diag_extra: ti.f64, fs: ti.template(), wall: ti.template(), n0: float,
+                          div: ti.template(), pair_f: ti.template(), spp_w: ti.template(), a_lo: ti.template(),
+                          a_len: ti.template(), a_col: ti.template(), a_val: ti.template(), diag: ti.template()):
+    """``velocity_divergence`` and ``fill_matrix`` in one walk of the list, for the mixed source with
+    the divergence and the Laplacian at the same radius and weight (``PressureSystem``'s pair cache):
+    each slot's x_ij, r_ij^2 and f = w_ij / r_ij^2 are computed once, f is kept in pair_f[k] for the
+    pressure gradient, and the matrix takes w_ij = f r_ij^2.  The same sums as the two kernels, to
+    round-off (tests/test_operators.py); one walk instead of two (the paper preset: 7.3 -> 5.6 ms)."""
+    for i in pos:
+        lo = start[i]
+        hi = start[i + 1]
+        unknown = is_unknown(kind, surface, i, fs, wall)
+        d = diag_extra
+        n_all = 0.0
+        s = 0.0
+        if kind[i] == FLUID or kind[i] == WALL:
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                x_ij = pos[j] - pos[i]
+                r2 = x_ij.dot(x_ij)
+                f = w_over_r2(r2, re, wk)  # 0 at r = 0 and from re on
+                pair_f[k] = f
+                s += divergence_pair(vel, kind, i, j, x_ij, f, wall)
+                if unknown:
+                    w_ij = f * r2
+                    if ti.static(fs == FREE_SURFACES["spp"]):
+                        n_all += w_ij
+                    d, lo, hi = matrix_pair(kind, surface, i, j, r2, w_ij, re, c_lap, fs, wall, d, lo, hi, a_col,
+                                            a_val)
+        div[i] = c_div * s
+        close_row(i, unknown, d, n_all, c_lap, n0, fs, start, lo, hi, spp_w, a_lo, a_len, a_col, a_val, diag)
 
 
 @ti.func
