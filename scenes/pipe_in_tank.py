@@ -164,18 +164,19 @@ def build(p):
 
     def observables(s):
         y_start = y_low - 3 * p.l0
-        centre = obs.strip_surface(s, xc - w / 4, xc + w / 4, y_start, gap, h / 2)
-        near_wall = np.nanmean([obs.strip_surface(s, xl, xl + 1.5 * p.l0, y_start, gap, h / 2),
-                                obs.strip_surface(s, xr - 1.5 * p.l0, xr, y_start, gap, h / 2)])
-        levels = obs.strip_surfaces(s, level_strips, 0.0, gap, h / 2)
-        fluid = s["kind"] == geo.FLUID
-        inside = fluid & (s["pos"][:, 0] > xl) & (s["pos"][:, 0] < xr) & (s["pos"][:, 1] > y_low)
+        f = obs.SortedFluid(s)  # the fluid sorted by x once; every strip below is a slice of it
+        centre = f.strip_surface(xc - w / 4, xc + w / 4, y_start, gap, h / 2)
+        near_wall = np.nanmean([f.strip_surface(xl, xl + 1.5 * p.l0, y_start, gap, h / 2),
+                                f.strip_surface(xr - 1.5 * p.l0, xr, y_start, gap, h / 2)])
+        levels = f.strip_surfaces(level_strips, 0.0, gap, h / 2)
+        inside = f.strip(xl, xr)
+        inside = inside[s["pos"][inside, 1] > y_low]
         return {
             "column_length": max(0.0, centre - y_low),
             "tank_level": float(np.nanmedian(levels)),
-            "pipe_mean_velocity": float(np.mean(s["vel"][inside, 1])) if inside.any() else 0.0,
-            "p_inside": obs.probe_pressure(s, p_in_at, probe_r),
-            "p_outside": obs.probe_pressure(s, p_out_at, probe_r),
+            "pipe_mean_velocity": float(np.mean(s["vel"][inside, 1])) if inside.size else 0.0,
+            "p_inside": f.probe_pressure(p_in_at, probe_r),
+            "p_outside": f.probe_pressure(p_out_at, probe_r),
             "meniscus": centre - near_wall
         }
 

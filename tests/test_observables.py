@@ -38,3 +38,28 @@ def test_strip_surfaces_equal_one_strip_at_a_time():
             got = obs.strip_surfaces(s, strips, y_start, gap, half)
             np.testing.assert_array_equal(got, want)  # nan where want is nan
     assert obs.strip_surfaces(s, [], 0.0, gap, half) == []
+
+
+def test_sorted_fluid_gives_the_mask_forms_values_to_the_bit():
+    """``SortedFluid`` (the fluid sorted by x once, each query a slice) gives exactly the values of
+    the mask forms a series row used before: the fluid of a strip in index order (so a mean over it
+    is the same float), and probe pressures for discs inside, at the edge of and outside the water,
+    one centred exactly on a particle, and one that catches no fluid (nan)."""
+    rng = np.random.default_rng(11)
+    for trial in range(20):
+        s = _state(rng)
+        s["p"] = rng.uniform(0.0, 400.0, len(s["pos"]))
+        s["vel"] = rng.normal(size=s["pos"].shape)
+        f = obs.SortedFluid(s)
+        fluid = s["kind"] == FLUID
+        for x0, x1 in [(0.03, 0.05), (0.05, 0.04), (-1.0, 2.0), tuple(np.sort(rng.uniform(0, 0.1, 2)))]:
+            mask = fluid & (s["pos"][:, 0] > x0) & (s["pos"][:, 0] < x1)
+            np.testing.assert_array_equal(f.strip(x0, x1), np.flatnonzero(mask))
+            if mask.any():
+                assert np.mean(s["vel"][f.strip(x0, x1), 1]) == np.mean(s["vel"][mask, 1])
+        points = [(0.05, 0.02), (0.0, 0.0), (0.1, 0.04), tuple(s["pos"][3]), (0.05, 0.2)]
+        for point in points:
+            for radius in (1.5e-3, 4.2e-3):
+                want, got = obs.probe_pressure(s, point, radius), f.probe_pressure(point, radius)
+                assert got == want or (np.isnan(got) and np.isnan(want)), (point, radius, got, want)
+        assert np.isnan(f.probe_pressure((0.05, 0.2), 1.5e-3))

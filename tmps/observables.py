@@ -38,18 +38,45 @@ def strip_surface(state: dict, x0: float, x1: float, y_start: float, gap: float,
 
 
 def strip_surfaces(state: dict, strips, y_start: float, gap: float, half_pitch: float) -> list[float]:
-    """``strip_surface`` for many strips [(x0, x1), ...] at once: the fluid is sorted by x
-    once and each strip takes its slice (the same particles, x0 < x < x1, so the same
-    values), instead of a mask over every particle per strip."""
-    pos = state["pos"][state["kind"] == FLUID]
-    order = np.argsort(pos[:, 0], kind="stable")
-    xs, ys = pos[order, 0], pos[order, 1]
-    out = []
-    for x0, x1 in strips:
-        a, b = np.searchsorted(xs, x0, side="right"), np.searchsorted(xs, x1, side="left")
-        top = connected_top(ys[a:b], y_start, gap)
-        out.append(top + half_pitch if np.isfinite(top) else float("nan"))
-    return out
+    """``strip_surface`` for many strips [(x0, x1), ...] at once (``SortedFluid.strip_surfaces``)."""
+    return SortedFluid(state).strip_surfaces(strips, y_start, gap, half_pitch)
+
+
+class SortedFluid:
+    """The fluid particles of a state dict sorted by x once, for the strip and window queries of a
+    series row: each query takes a slice of the sorted order instead of a mask over every particle
+    (the pipe's row at l0 = 2 mm: 0.54 -> 0.2 ms).  A query selects the same particles as the mask
+    form (x0 < x < x1: ``searchsorted`` right of x0, left of x1) and sums them in index order, so
+    every value is the mask form's to the bit (tests/test_observables.py)."""
+
+    def __init__(self, state: dict):
+        self.state = state
+        idx = np.flatnonzero(state["kind"] == FLUID)
+        self.idx = idx[np.argsort(state["pos"][idx, 0], kind="stable")]  # fluid indices by x
+        self.x = state["pos"][self.idx, 0]
+
+    def _slice(self, x0: float, x1: float) -> slice:
+        return slice(np.searchsorted(self.x, x0, side="right"), np.searchsorted(self.x, x1, side="left"))
+
+    def strip(self, x0: float, x1: float) -> np.ndarray:
+        """Indices (into the state) of the fluid particles with x0 < x < x1, in index order."""
+        return np.sort(self.idx[self._slice(x0, x1)])
+
+    def strip_surface(self, x0: float, x1: float, y_start: float, gap: float, half_pitch: float) -> float:
+        """``strip_surface`` of the state (m)."""
+        top = connected_top(self.state["pos"][self.idx[self._slice(x0, x1)], 1], y_start, gap)
+        return top + half_pitch if np.isfinite(top) else float("nan")
+
+    def strip_surfaces(self, strips, y_start: float, gap: float, half_pitch: float) -> list[float]:
+        """``strip_surface`` of each strip [(x0, x1), ...] (m)."""
+        return [self.strip_surface(x0, x1, y_start, gap, half_pitch) for x0, x1 in strips]
+
+    def probe_pressure(self, point, radius: float) -> float:
+        """``probe_pressure`` of the state (Pa): the same weighted mean over the fluid within
+        ``radius``, taken from the particles of a strip a little wider than the disc (so round-off
+        in x cannot leave one out)."""
+        idx = self.strip(point[0] - 1.01 * radius, point[0] + 1.01 * radius)
+        return probe_pressure({k: self.state[k][idx] for k in ("pos", "kind", "p")}, point, radius)
 
 
 def probe_pressure(state: dict, point, radius: float) -> float:
