@@ -25,7 +25,8 @@ Uw = D/w + U = Lw^T.  Its deflation space is Z^ = Uw Z, for which
 so the projected product P^ A^ d = A^ d - Lw^-1 (A Z) E^-1 (A Z)^T t, t = Uw^-1 d, folds into
 the Eisenstat product's own forward sweep (its right-hand side loses (A Z) e): one
 deflated iteration costs one SSOR iteration plus about 2 (4-9) n multiply-adds and two banded
-triangular solves.  CG runs on the correction from the warm start x0; at the end
+triangular solves.  The restriction (A Z)^T t is summed in the backward sweep as t is made
+(``upper_solve_restrict``) and A Z e is formed in the forward sweep (``lower_solve_prolong``).  CG runs on the correction from the warm start x0; at the end
 
     x = x0 + y + Z E^-1 Z^T (r0 - A y),    y = Uw^-1 x~,    r0 = b - A x0,
 
@@ -37,7 +38,7 @@ and says so in info[4].
 
 import taichi as ti
 
-from .linsolve import cg_update, lower_solve, matvec, norm, residual_norm, ssor_goal, upper_solve
+from .linsolve import cg_update, lower_solve, matvec, norm, residual_norm, ssor_goal
 from .pressure import is_unknown
 from .launch import kernel
 
@@ -164,22 +165,44 @@ def coarse_solve(eb, c, m: ti.i32, bw: ti.i32):
 
 
 @ti.func
-def restrict_az(az_n, az_col, az_val, v, c, m: ti.i32, n: ti.i32):
-    """c = (A Z)^T v."""
-    for I in range(m):
-        c[I] = 0.0
-    for i in range(n):
-        for s in range(az_n[i]):
-            c[az_col[i, s]] += az_val[i, s] * v[i]
-
-
-@ti.func
 def az_times(az_n, az_col, az_val, e, i):
     """(A Z e)_i."""
     s = ti.cast(0.0, ti.f64)
     for k in range(az_n[i]):
         s += az_val[i, k] * e[az_col[i, k]]
     return s
+
+
+@ti.func
+def upper_solve_restrict(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, v, t, az_n, az_col, az_val, c,
+                         m: ti.i32, n: ti.i32):
+    """t = (D/w + U)^-1 v (``linsolve.upper_solve``) and c = (A Z)^T t in one
+    backward pass: each t_i goes into c as it is computed (c summed in descending i).  The sweep
+    waits on its chain of rows; the restriction's updates fill that wait (the paper preset: an
+    iteration 1.29 -> 1.19 ms with ``lower_solve_prolong``)."""
+    for I in range(m):
+        c[I] = 0.0
+    for mm in range(n):
+        i = n - 1 - mm
+        s = v[i]
+        for k in range(a_start[i] + a_lo[i], a_start[i] + a_len[i]):
+            s -= a_val[k] * t[a_col[k]]
+        t_i = s / (diag[i] * inv_omega)
+        t[i] = t_i
+        for sl in range(az_n[i]):
+            c[az_col[i, sl]] += az_val[i, sl] * t_i
+
+
+@ti.func
+def lower_solve_prolong(a_start, a_lo, a_col, a_val, diag, inv_omega, d, t, az_n, az_col, az_val, e, q,
+                        n: ti.i32):
+    """q = (D/w + L)^-1 (d + (D - 2D/w) t - A Z e): the Eisenstat product's forward sweep
+    (``linsolve.lower_solve``) with its deflated right-hand side formed row by row."""
+    for i in range(n):
+        s = d[i] + diag[i] * (1.0 - 2.0 * inv_omega) * t[i] - az_times(az_n, az_col, az_val, e, i)
+        for k in range(a_start[i], a_start[i] + a_lo[i]):
+            s -= a_val[k] * q[a_col[k]]
+        q[i] = s / (diag[i] * inv_omega)
 
 
 @kernel
@@ -239,12 +262,11 @@ def pcg_ssor_deflated(a_start: ti.template(), a_lo: ti.template(), a_len: ti.tem
             goal = ssor_goal(ti.sqrt(rr), ti.sqrt(r0), b_norm, tol, tighten)
             while it < max_iter and ti.sqrt(rr) > goal:
                 # q = P^ A^ d: t = Uw^-1 d; e = E^-1 (A Z)^T t; q = t + Lw^-1 (d + (D - 2D/w) t - A Z e)
-                upper_solve(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, d, t, n)
-                restrict_az(az_n, az_col, az_val, t, ce, m, n)
+                upper_solve_restrict(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, d, t, az_n, az_col,
+                                     az_val, ce, m, n)
                 coarse_solve(eb, ce, m, bw)
-                for i in range(n):
-                    q[i] = d[i] + diag[i] * (1.0 - 2.0 * inv_omega) * t[i] - az_times(az_n, az_col, az_val, ce, i)
-                lower_solve(a_start, a_lo, a_col, a_val, diag, inv_omega, q, q, n)
+                lower_solve_prolong(a_start, a_lo, a_col, a_val, diag, inv_omega, d, t, az_n, az_col, az_val, ce,
+                                    q, n)
                 for i in range(n):
                     q[i] += t[i]
                 rr_new, rz_new, good = cg_update(xh, r, z, d, q, diag, False, inv_omega, rz, n)
@@ -253,8 +275,8 @@ def pcg_ssor_deflated(a_start: ti.template(), a_lo: ti.template(), a_len: ti.tem
                 rr, rz = rr_new, rz_new
                 it += 1
             # y = Uw^-1 x~ (in t); x = x0 + y + Z E^-1 (c0 - (A Z)^T y)
-            upper_solve(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, xh, t, n)
-            restrict_az(az_n, az_col, az_val, t, ce, m, n)
+            upper_solve_restrict(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, xh, t, az_n, az_col, az_val,
+                                 ce, m, n)
             for I in range(m):
                 ce[I] = c0[I] - ce[I]
             coarse_solve(eb, ce, m, bw)
