@@ -14,6 +14,7 @@ import io
 import json
 import os
 import tempfile
+import zipfile
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
@@ -68,10 +69,22 @@ def atomic_write_json(path: str | os.PathLike, obj) -> None:
     atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False, default=_json_default) + "\n")
 
 
+# deflate level of compressed npz files: 1 instead of numpy's 6 (zlib's default) compresses a
+# snapshot in two thirds of the time for 1 % more bytes (the paper preset's 21k particles: 31 ms
+# a snapshot at 6; the 2 mm pipe's: 3.3 -> 2.3 ms, 92.6 -> 93.4 KB)
+NPZ_LEVEL = 1
+
+
 def atomic_savez(path: str | os.PathLike, compress: bool = True, **arrays) -> None:
-    """``np.savez_compressed`` (or ``np.savez``) to ``path`` atomically."""
+    """The arrays to ``path`` atomically as an npz file, deflated at ``NPZ_LEVEL`` (``compress``)
+    or stored: the file ``np.savez_compressed`` (``np.savez``) writes, each array an ``.npy``
+    member, read by ``np.load`` alike."""
     buf = io.BytesIO()
-    (np.savez_compressed if compress else np.savez)(buf, **arrays)
+    method = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
+    with zipfile.ZipFile(buf, "w", method, compresslevel=NPZ_LEVEL if compress else None) as zf:
+        for name, value in arrays.items():
+            with zf.open(name + ".npy", "w", force_zip64=True) as f:
+                np.lib.format.write_array(f, np.asanyarray(value), allow_pickle=False)
     atomic_write_bytes(path, buf.getvalue())
 
 
