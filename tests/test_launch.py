@@ -108,3 +108,32 @@ def test_calls_beyond_the_cache_size_stay_correct(monkeypatch):
         add_static(x, y, k)
         assert np.array_equal(y.to_numpy(), x.to_numpy() + k)
     assert len(add_static._entries) == 2
+
+
+def test_source_positions_are_taichis_text_on_every_node_of_the_package():
+    """The compile-time position messages built without Taichi's line wrapping
+    (``kernels/source_positions.py``) are Taichi's own text, character for character, for every
+    statement and expression of every kernel module of the package, and for lines wider than
+    80 characters, blank lines and tabs (where it falls back to the wrapping)."""
+    import ast
+    import pathlib
+    from types import SimpleNamespace
+
+    from tmps.kernels import source_positions as sp
+
+    if sp.taichi_get_pos_info is None:
+        pytest.skip("source positions not installed (Taichi other than 1.7, or TMPS_PLAIN_LAUNCH)")
+    extra = ("def f(x):\n    y = x + 1  # a comment long enough to take this line past eighty columns, "
+             "and then some more\n\n    z = 'a\tb'\n    return (x +\n            y)\n")  # \t: a tab in a literal
+    sources = [p.read_text() for p in sorted(pathlib.Path(launch.__file__).parent.glob("*.py"))] + [extra]
+    compared = 0
+    for text in sources:
+        src = text.splitlines()
+        for indent in (0, 4):
+            ctx = SimpleNamespace(file="k.py", lineno_offset=3, indent=indent, src=src,
+                                  func=SimpleNamespace(func=SimpleNamespace(__name__="f")))
+            for node in ast.walk(ast.parse(text)):
+                if isinstance(node, (ast.stmt, ast.expr)):
+                    assert sp.get_pos_info(ctx, node) == sp.taichi_get_pos_info(ctx, node)
+                    compared += 1
+    assert compared > 10_000

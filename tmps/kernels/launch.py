@@ -24,6 +24,9 @@ Correctness rests on three things, each kept:
   arguments, more than ``MAX_ENTRIES`` instances of one kernel, a Taichi other than 1.7,
   ``$TMPS_PLAIN_LAUNCH`` set) takes Taichi's own path, unchanged; so do GPU backends, where
   the cache has not been measured or tested (no GPU has been lent to this project yet).
+
+Where the cached path applies, Taichi's compile-time source positions are also built without
+its line wrapping (``source_positions``: the same text, a shorter start).
 """
 
 from __future__ import annotations
@@ -161,3 +164,9 @@ def _program():
 def kernel(fn) -> Kernel:
     """``@ti.kernel`` with the cached launch (module docstring)."""
     return Kernel(fn)
+
+
+if _supported():  # and the compile-time source positions without their line wrapping
+    from . import source_positions
+
+    source_positions.install()
