@@ -101,6 +101,43 @@ def test_arguments_the_cache_does_not_handle_take_the_plain_path():
     assert [e[1] for e in from_array._entries.values()] == [None]  # one entry, marked plain
 
 
+@kernel
+def to_numpy_arrays(x: ti.template(), a: float, out: ti.types.ndarray(dtype=ti.f64, ndim=1),
+                    sign: ti.types.ndarray(dtype=ti.i8, ndim=2)) -> float:
+    """Typed numpy arguments, written in place: the cached path."""
+    m = 0.0
+    for i in x:
+        out[i] = a * x[i]
+        sign[i, 0] = ti.cast(x[i] > 0.0, ti.i8)
+        sign[i, 1] = ti.cast(i % 3, ti.i8)
+        ti.atomic_max(m, x[i])
+    return m
+
+
+def test_typed_numpy_arrays_are_passed_in_place_by_the_cached_launch():
+    """A kernel with typed numpy arguments (scalar dtype and ndim) is cached, writes the arrays
+    in place as Taichi's call does, and returns the same value; an array the annotation does not
+    take as it is (Fortran order, another dtype, a strided view) goes to Taichi's own path, which
+    copies it or refuses it as it would without the cache."""
+    x, _ = fields(6)
+    for a in (1.0, -2.5):
+        got = (np.empty(N), np.empty((N, 2), np.int8))
+        want = (np.empty(N), np.empty((N, 2), np.int8))
+        m = to_numpy_arrays(x, a, *got)
+        assert m == to_numpy_arrays.plain(x, a, *want)
+        assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+        assert np.array_equal(got[0], a * x.to_numpy())
+    assert all(e[1] is not None for e in to_numpy_arrays._entries.values())
+    fortran = np.asfortranarray(np.zeros((N, 2), np.int8))
+    to_numpy_arrays(x, 1.0, np.empty(N), fortran)  # Taichi copies it in and back
+    assert np.array_equal(fortran[:, 0], (x.to_numpy() > 0).astype(np.int8))
+    for bad in (np.empty(N, np.float32), np.empty(2 * N)[::2]):
+        with pytest.raises(Exception) as plain_error:
+            to_numpy_arrays.plain(x, 1.0, bad, np.empty((N, 2), np.int8))
+        with pytest.raises(type(plain_error.value)):
+            to_numpy_arrays(x, 1.0, bad, np.empty((N, 2), np.int8))
+
+
 def test_calls_beyond_the_cache_size_stay_correct(monkeypatch):
     monkeypatch.setattr(launch, "MAX_ENTRIES", 2)
     x, y = fields(5)

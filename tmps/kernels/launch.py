@@ -14,14 +14,17 @@ arguments goes through Taichi's own path (which compiles the instance) and store
 The same compiled kernel runs with the same arguments, so results are bit for bit those
 of the plain call (``tests/test_launch.py``).
 
-Correctness rests on three things, each kept:
+Correctness rests on these, each kept:
 - an entry holds references to its template arguments, so an identity in a key cannot be
   reused by another object while the entry lives (Taichi's own instance table keeps them
   alive too);
 - an entry remembers the Taichi program it was compiled for, and is rebuilt after a new
   ``ti.init``;
-- anything the cache does not handle (keyword or missing arguments, ndarray or struct
-  arguments, more than ``MAX_ENTRIES`` instances of one kernel, a Taichi other than 1.7,
+- numpy arrays for typed ndarray arguments (a scalar dtype and ndim) are passed in place when
+  they are C-contiguous with that dtype and ndim, as Taichi passes them; any other array takes
+  Taichi's own path for that call (which copies a Fortran-order array, or refuses it);
+- anything else the cache does not handle (keyword or missing arguments, Taichi ndarrays, untyped
+  ndarray or struct arguments, more than ``MAX_ENTRIES`` instances of one kernel, a Taichi other than 1.7,
   ``$TMPS_PLAIN_LAUNCH`` set) takes Taichi's own path, unchanged; so do GPU backends, where
   the cache has not been measured or tested (no GPU has been lent to this project yet).
 
@@ -34,12 +37,13 @@ from __future__ import annotations
 import os
 from operator import itemgetter
 
+import numpy as np
 import taichi as ti
 from taichi.lang import impl
 
 MAX_ENTRIES = 64  # instances of one kernel cached; beyond, Taichi's own path (template args made per call)
 
-_FLOAT, _INT, _VEC_FLOAT = range(3)
+_FLOAT, _INT, _VEC_FLOAT, _NUMPY = range(4)
 
 
 def _supported() -> bool:
@@ -86,9 +90,13 @@ class Kernel:
                 ctx.set_arg_float((slot,), float(v))
             elif how == _INT:
                 ctx.set_arg_int((slot,), int(v))
-            else:
+            elif how == _VEC_FLOAT:
                 for c in range(n):
                     ctx.set_struct_arg_float((slot, c), float(v[c]))
+            elif type(v) is np.ndarray and v.dtype == n[0] and v.ndim == n[1] and v.flags.c_contiguous:
+                ctx.set_arg_external_array_with_shape((slot,), int(v.ctypes.data), v.nbytes, v.shape, 0)
+            else:  # an array the annotation does not take as it is: Taichi's path (and its message)
+                return self.plain(*args)
         prog.launch_kernel(compiled, ctx)
         if sync:
             prog.synchronize()
@@ -102,7 +110,9 @@ class Kernel:
         """Compile (Taichi's own path) and store the instance for these template arguments; an entry
         without a kernel where the cached path does not apply (the caller then takes the plain call)."""
         from taichi.lang.matrix import MatrixType
+        from taichi.lang.util import to_numpy_type
         from taichi.types import primitive_types as pt
+        from taichi.types.ndarray_type import NdarrayType
 
         p = self._primal
         keep = tuple(args[i] for i in self._tpos)  # the identities in the key stay theirs
@@ -124,7 +134,10 @@ class Kernel:
                 setters.append((i, slot, _INT, 0))
             elif isinstance(anno, MatrixType) and anno.ndim == 1 and anno.dtype in pt.real_types:
                 setters.append((i, slot, _VEC_FLOAT, anno.n))
-            else:  # ndarrays, structs, matrices, integer vectors, unsigned: Taichi's own path
+            elif (isinstance(anno, NdarrayType) and _scalar_kind(anno.dtype) and anno.ndim is not None
+                  and isinstance(args[i], np.ndarray)):  # a numpy array of a scalar dtype, passed in place
+                setters.append((i, slot, _NUMPY, (np.dtype(to_numpy_type(anno.dtype)), anno.ndim)))
+            else:  # Taichi ndarrays, structs, matrices, integer vectors, unsigned: Taichi's own path
                 self._entries[key] = plain
                 return plain
             slot += 1
