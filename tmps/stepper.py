@@ -66,6 +66,11 @@ class EnergyBudget:
     surface_flips: int = 0  # surface flags that changed from one step to the next
 
 
+def _energy_budget(w) -> EnergyBudget:
+    """``EnergyBudget`` from its four device figures (the flips summed as a float)."""
+    return EnergyBudget(float(w[0]), float(w[1]), float(w[2]), int(w[3]))
+
+
 class Solver:
     """Particle state, neighbour list, pressure system and stages of one scene."""
 
@@ -99,6 +104,7 @@ class Solver:
                                                   lattice=self.num.radii.lattice)
         self.last = StepStats()
         self._budget = ti.field(ti.f64, 4)  # EnergyBudget's four figures, summed on the device
+        self._budget_host = EnergyBudget()  # their values after the last step (``boundary_and_health``)
         self.surface_prev = ti.field(ti.i32, self.state.count)  # last step's flags, for the flip count
         # the domain box widened by half a spacing: a fluid particle outside no longer touches it
         h = 0.5 * self.num.l0
@@ -171,10 +177,11 @@ class Solver:
         deactivate fluid that left the domain, and take the health figures (the policy is
         ``tmps.health``'s)."""
         s, st = self.state, self.surface_tension
-        bad, left, umax, nmax = diagnostics.step_end(
+        bad, left, umax, nmax, *budget = diagnostics.step_end(
             s.pos, s.vel, s.dvel, s.p, s.pnd, st.acc if st is not None else s.acc, s.kind, s.surface,
             self.surface_prev, st is not None, self.const.particle_mass, dt, self._inside_lo, self._inside_hi,
             self._budget)
+        self._budget_host = _energy_budget(budget)
         left = int(left)
         if left:
             self.nl.stale = True  # the next refresh rebuilds: deactivated particles leave every list
@@ -184,14 +191,15 @@ class Solver:
 
     @property
     def budget(self) -> EnergyBudget:
-        """The energy budget since t = 0 (read from the device)."""
-        w = self._budget.to_numpy()
-        return EnergyBudget(float(w[0]), float(w[1]), float(w[2]), int(w[3]))
+        """The energy budget since t = 0 (summed on the device; its figures come back with each
+        step's health figures, so reading it costs no device read)."""
+        return self._budget_host
 
     @budget.setter
     def budget(self, b: EnergyBudget) -> None:
-        self._budget.from_numpy(np.array([b.work_pressure_surface, b.work_pressure_interior,
-                                          b.work_surface_tension, float(b.surface_flips)]))
+        w = [b.work_pressure_surface, b.work_pressure_interior, b.work_surface_tension, float(b.surface_flips)]
+        self._budget.from_numpy(np.array(w))
+        self._budget_host = _energy_budget(w)
 
     # -- the step ---------------------------------------------------------
     def initialise(self) -> None:

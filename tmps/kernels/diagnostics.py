@@ -56,7 +56,7 @@ def host_copy(pos: ti.template(), vel: ti.template(), p: ti.template(), nd: ti.t
 def step_end(pos: ti.template(), vel: ti.template(), dvel: ti.template(), p: ti.template(), nd: ti.template(),
              st_acc: ti.template(), kind: ti.template(), surface: ti.template(), surface_prev: ti.template(),
              with_st: ti.template(), mass: ti.f64, dt: ti.f64, lo: ti.math.vec2, hi: ti.math.vec2,
-             budget: ti.template()) -> (ti.f64, ti.f64, ti.f64, ti.f64):
+             budget: ti.template()) -> (ti.f64, ti.f64, ti.f64, ti.f64, ti.f64, ti.f64, ti.f64, ti.f64):
     """Stage 7 in one launch and one host read: the energy budget, deactivation and the
     health figures.
 
@@ -67,7 +67,8 @@ def step_end(pos: ti.template(), vel: ti.template(), dvel: ti.template(), p: ti.
     Second loop (parallel; only max and integer counts): active particles with a
     non-finite value; fluid outside [lo, hi] becomes DEACTIVATED; max |u| and max n*
     over the fluid left.  Returns (non-finite count, deactivated count, max |u| (m/s),
-    max n*)."""
+    max n*, budget[0], budget[1], budget[2], budget[3]): the budget so far comes with the
+    health figures, so a series row reads it from the host."""
     w_surface, w_interior, w_st, flips = 0.0, 0.0, 0.0, 0.0
     ti.loop_config(serialize=True)
     for i in range(vel.shape[0]):
@@ -104,4 +105,5 @@ def step_end(pos: ti.template(), vel: ti.template(), dvel: ti.template(), p: ti.
             else:
                 ti.atomic_max(umax, vel[i].norm())
                 ti.atomic_max(nmax, nd[i])
-    return ti.cast(bad, ti.f64), ti.cast(left, ti.f64), ti.cast(umax, ti.f64), ti.cast(nmax, ti.f64)
+    return (ti.cast(bad, ti.f64), ti.cast(left, ti.f64), ti.cast(umax, ti.f64), ti.cast(nmax, ti.f64), budget[0],
+            budget[1], budget[2], budget[3])
