@@ -53,7 +53,7 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
                       dvel: ti.template(), cached: ti.template(), pair_f: ti.template()):
     """dvel_i = -c_grad sum_j P_ij x_ij w_ij / r_ij^2;  c_grad = (dt/rho) d/n0;
     form = GRADIENTS[name] (module docstring).  With ``cached`` w_ij / r_ij^2 is the pair cache's
-    pair_f[k] (``pressure.velocity_divergence``, same list, positions, radius and weight)."""
+    pair_f[k] (``pressure.divergence_and_matrix``, same list, positions, radius and weight)."""
     for i in pos:
         du = ti.Vector([0.0, 0.0])
         if kind[i] == FLUID:
