@@ -26,7 +26,8 @@ so the projected product P^ A^ d = A^ d - Lw^-1 (A Z) E^-1 (A Z)^T t, t = Uw^-1 
 the Eisenstat product's own forward sweep (its right-hand side loses (A Z) e): one
 deflated iteration costs one SSOR iteration plus about 2 (4-9) n multiply-adds and two banded
 triangular solves.  The restriction (A Z)^T t is summed in the backward sweep as t is made
-(``upper_solve_restrict``) and A Z e is formed in the forward sweep (``lower_solve_prolong``).  CG runs on the correction from the warm start x0; at the end
+(``upper_solve_restrict``) and A Z e is formed in the forward sweep (``lower_solve_prolong``).
+CG runs on the correction from the warm start x0; at the end
 
     x = x0 + y + Z E^-1 Z^T (r0 - A y),    y = Uw^-1 x~,    r0 = b - A x0,
 
@@ -177,9 +178,9 @@ def az_times(az_n, az_col, az_val, e, i):
 def upper_solve_restrict(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, v, t, az_n, az_col, az_val, c,
                          m: ti.i32, n: ti.i32):
     """t = (D/w + U)^-1 v (``linsolve.upper_solve``) and c = (A Z)^T t in one
-    backward pass: each t_i goes into c as it is computed (c summed in descending i).  The sweep
-    waits on its chain of rows; the restriction's updates fill that wait (the paper preset: an
-    iteration 1.29 -> 1.19 ms with ``lower_solve_prolong``)."""
+    backward pass: each t_i goes into c as it is computed (c summed in descending i), so the
+    restriction's loads and updates overlap the sweep's instead of taking a pass of their own (the
+    paper preset: an iteration 1.29 -> 1.19 ms with ``lower_solve_prolong``)."""
     for I in range(m):
         c[I] = 0.0
     for mm in range(n):
