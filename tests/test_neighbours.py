@@ -41,6 +41,25 @@ def check_short_lists(solver, pos):
     assert [set(a.tolist()) for a in short_lists(nl)] == want
     # within() hands the short list only to reaches it covers for a whole skin
     assert nl.within(nl.r_short - nl.skin)[1] is nl.nbr_s and nl.within(nl.r_short)[1] is nl.nbr
+    check_close_lists(solver, pos)
+
+
+def rows(nl, r):
+    start, nbr = (f.to_numpy() for f in nl.within(r))
+    return [nbr[start[i]:start[i + 1]] for i in range(nl.n)]
+
+
+def check_close_lists(solver, pos):
+    """The close list (the collision's, r_close = collision distance + skin) holds the j within
+    r_close, in the order of the short list; within() hands it only to reaches it covers for a
+    whole skin."""
+    nl = solver.nl
+    assert solver.num.collision.enabled and nl.r_close is not None and nl.r_close < nl.r_short
+    close = rows(nl, nl.r_close - nl.skin)
+    for short, cut in zip(short_lists(nl), close):
+        assert np.array_equal(cut, [j for j in short if j in set(cut.tolist())])  # same order
+    assert [set(a.tolist()) for a in close] == brute_force(pos, solver.state.kind.to_numpy() <= 1, nl.r_close)
+    assert nl.within(nl.r_close - nl.skin)[1] is nl.nbr_c and nl.within(nl.r_close)[1] is nl.nbr_s
 
 
 @pytest.mark.parametrize("lattice", ["staggered", "square"])
@@ -75,7 +94,7 @@ def test_neighbour_list_rebuilds_after_skin_is_used_up():
 
 
 def test_short_list_is_rebuilt_with_the_full_one_and_restored_from_a_checkpoint():
-    """After a rebuild the short list is cut again; a restored list gives the same short list."""
+    """After a rebuild the short and close lists are cut again; a restored list gives the same ones."""
     p, solver, moved = moved_block(3)
     check_short_lists(solver, moved)
     saved = solver.nl.dump()
@@ -83,6 +102,8 @@ def test_short_list_is_rebuilt_with_the_full_one_and_restored_from_a_checkpoint(
     other = Solver(scene_from_particles(p, l0=1e-3))
     other.nl.restore(saved)
     assert all(np.array_equal(a, b) for a, b in zip(short_lists(other.nl), before))
+    r = solver.nl.r_close - solver.nl.skin  # and the close list
+    assert all(np.array_equal(a, b) for a, b in zip(rows(other.nl, r), rows(solver.nl, r)))
 
 
 def drifting_block(seed):

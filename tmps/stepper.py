@@ -39,7 +39,9 @@ from .scene import Scene
 from .timing import StageTimer
 
 # a short neighbour list (the stages of reach re_pnd, re_visc and the collision) is kept where its
-# radius is under this share of the full list's: at 2.4 against 4.3 l0 it holds 31 % of the pairs
+# radius is under this share of the full list's: at 2.4 against 4.3 l0 it holds 31 % of the pairs;
+# and a close list for the collision alone where its radius is under this share of the short one's
+# (0.8 against 2.4 l0: the pairs closer than 0.8 l0 at the build, few or none on a lattice)
 SHORT_LIST_WORTH = 0.8
 
 
@@ -90,7 +92,9 @@ class Solver:
         self.nl = neighbours.NeighbourList(
             self.state.count, c.r_list, c.skin,
             origin=(d.x0 - pad, d.y0 - pad), extent=(d.x1 - d.x0 + 2 * pad, d.y1 - d.y0 + 2 * pad),
-            r_short=c.r_short if c.r_short < SHORT_LIST_WORTH * c.r_list else None)
+            r_short=c.r_short if c.r_short < SHORT_LIST_WORTH * c.r_list else None,
+            r_close=(c.r_col + c.skin if self.num.collision.enabled and c.r_col + c.skin < SHORT_LIST_WORTH * c.r_short
+                     else None))
         self.pressure = PressureSystem(self.state.count, self.nl, c, self.wk, self.num.pressure, self.num.solver,
                                        self.phys.gravity)
         self.surface_tension = None  # stage 2a exists only where the scene has surface tension
