@@ -45,7 +45,7 @@ def strip_surfaces(state: dict, strips, y_start: float, gap: float, half_pitch: 
 class SortedFluid:
     """The fluid particles of a state dict sorted by x once, for the strip and window queries of a
     series row: each query takes a slice of the sorted order instead of a mask over every particle
-    (the pipe's row at l0 = 2 mm: 0.54 -> 0.2 ms).  A query selects the same particles as the mask
+    (the pipe's observables at l0 = 2 mm: 0.54 -> 0.36 ms).  A query selects the same particles as the mask
     form (x0 < x < x1: ``searchsorted`` right of x0, left of x1) and sums them in index order, so
     every value is the mask form's to the bit (tests/test_observables.py)."""
 
