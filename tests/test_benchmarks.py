@@ -41,7 +41,7 @@ def test_omega_prototype_counts_iterations_for_each_omega():
 
 def test_kernel_profile_lists_the_solver_kernels():
     text = _run("kernel_profile.py", "--warm", "2")
-    assert "pcg_ssor_deflated" in text and "fill_matrix" in text
+    assert "pcg_ssor_deflated" in text and "divergence_and_matrix" in text  # the default path's matrix kernel
 
 
 def test_launch_overhead_times_both_launch_paths():
