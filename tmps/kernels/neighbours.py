@@ -41,11 +41,6 @@ from .launch import kernel
 # most LEAD_CAP skin (under the skin/2 at which the list would be stale at once); module docstring
 LEAD_STEPS = 2.0
 LEAD_CAP = 0.45
-# cells of side r_list / CELL_REACH: a particle's candidates are the (2 CELL_REACH + 1)^2 cells around
-# its own.  At 2 (5 x 5 cells of r_list / 2) the candidates cover 6.25 r_list^2 instead of the 3 x 3
-# block's 9 (the circle: pi r_list^2): the paper preset's list build 6.5 -> 5.3 ms (sixth pass of
-# issue 12).  Other lists' order, so other round-off in the sums.
-CELL_REACH = 2
 
 
 @ti.func
@@ -86,15 +81,14 @@ def bin_particles(pos: ti.template(), kind: ti.template(), origin: ti.math.vec2,
 @ti.func
 def walk_cells(i, pos, origin, inv_h, nx: ti.i32, ny: ti.i32, cell_start, cell_ids, r_list, nbr, k0: ti.i32,
                write: ti.template(), trash: ti.i32, limit: ti.i32) -> ti.i32:
-    """Visit the (2 CELL_REACH + 1)^2 cells around particle i in a fixed order (rows dy = -R..R,
-    each from dx = -R to R, R = CELL_REACH); count the j != i within r_list and, with ``write``,
-    store the first ``limit`` of them at nbr[k0], nbr[k0 + 1], ...  The cells of a row are
-    consecutive in the cell numbering, so their particles are one run of cell_ids: one loop per
-    row, not per cell."""
+    """Visit the 3x3 cells around particle i in a fixed order (rows dy = -1, 0, 1, each from
+    dx = -1 to 1); count the j != i within r_list and, with ``write``, store the first ``limit``
+    of them at nbr[k0], nbr[k0 + 1], ...  The three cells of a row are consecutive in the cell
+    numbering, so their particles are one run of cell_ids: one loop per row, not per cell."""
     n = 0
     cx, cy = cell_xy(pos[i], origin, inv_h, nx, ny)
-    x_lo, x_hi = ti.max(cx - CELL_REACH, 0), ti.min(cx + CELL_REACH, nx - 1)
-    for dy in range(-CELL_REACH, CELL_REACH + 1):
+    x_lo, x_hi = ti.max(cx - 1, 0), ti.min(cx + 1, nx - 1)
+    for dy in range(-1, 2):
         uy = cy + dy
         if 0 <= uy < ny:
             for s in range(cell_start[uy * nx + x_lo], cell_start[uy * nx + x_hi + 1]):
@@ -217,7 +211,7 @@ class NeighbourList:
         self.n = n
         self.r_list = float(r_list)  # m
         self.skin = float(skin)  # m
-        self.h = self.r_list / CELL_REACH  # cell size (m): a block of 2 CELL_REACH + 1 cells a side covers r_list
+        self.h = self.r_list  # cell size (m): a 3x3 block covers r_list
         self.origin = np.asarray(origin, dtype=np.float64)
         ext = np.asarray(extent, dtype=np.float64)
         self.nx = max(1, int(np.ceil(ext[0] / self.h)))
