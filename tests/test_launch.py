@@ -147,22 +147,26 @@ def test_calls_beyond_the_cache_size_stay_correct(monkeypatch):
     assert len(add_static._entries) == 2
 
 
-def test_source_positions_are_taichis_text_on_every_node_of_the_package():
-    """The compile-time position messages built without Taichi's line wrapping
-    (``kernels/source_positions.py``) are Taichi's own text, character for character, for every
-    statement and expression of every kernel module of the package, and for lines wider than
-    80 characters, blank lines and tabs (where it falls back to the wrapping)."""
+def test_source_positions_are_taichis_text_on_every_node_of_the_package(monkeypatch):
+    """The compile-time position messages built with the line wrapper of
+    ``kernels/source_positions.py`` are the text Taichi's own ``TextWrapper`` gives, character for
+    character, for every statement and expression of every kernel module of the package, and for
+    lines wider than 80 characters, blank lines, a tab and a non-ASCII character (where it falls
+    back to the wrapping)."""
     import ast
     import pathlib
     from types import SimpleNamespace
 
+    from taichi.lang.ast import ast_transformer_utils as atu
+
     from tmps.kernels import source_positions as sp
 
-    if sp.taichi_get_pos_info is None:
+    if sp.taichi_text_wrapper is None:
         pytest.skip("source positions not installed (Taichi other than 1.7, or TMPS_PLAIN_LAUNCH)")
     extra = ("def f(x):\n    y = x + 1  # a comment long enough to take this line past eighty columns, "
-             "and then some more\n\n    z = 'a\tb'\n    return (x +\n            y)\n")  # \t: a tab in a literal
+             "and then some more\n\n    z = 'a\tb'  # \u00e9\n    return (x +\n            y)\n")  # a tab, an e-acute
     sources = [p.read_text() for p in sorted(pathlib.Path(launch.__file__).parent.glob("*.py"))] + [extra]
+    get_pos_info = atu.ASTTransformerContext.get_pos_info
     compared = 0
     for text in sources:
         src = text.splitlines()
@@ -171,6 +175,9 @@ def test_source_positions_are_taichis_text_on_every_node_of_the_package():
                                   func=SimpleNamespace(func=SimpleNamespace(__name__="f")))
             for node in ast.walk(ast.parse(text)):
                 if isinstance(node, (ast.stmt, ast.expr)):
-                    assert sp.get_pos_info(ctx, node) == sp.taichi_get_pos_info(ctx, node)
+                    monkeypatch.setattr(atu, "TextWrapper", sp.taichi_text_wrapper)
+                    want = get_pos_info(ctx, node)
+                    monkeypatch.setattr(atu, "TextWrapper", sp.LineWrapper)
+                    assert get_pos_info(ctx, node) == want
                     compared += 1
     assert compared > 10_000
