@@ -186,14 +186,14 @@ def lead_positions(pos: ti.template(), vel: ti.template(), t_lead: float, cap: f
 @kernel
 def max_displacement(pos: ti.template(), pos_ref: ti.template(), kind: ti.template()) -> float:
     """Largest distance (m) of any active particle from its reference (its place at the last
-    build, led by its velocity: module docstring).  One serial loop with the max in a register
-    (order-independent, so deterministic): 0.048 against 0.076 ms for the parallel loop's atomic
-    max at the paper's size, on one thread; it runs three times a step."""
+    build, led by its velocity: module docstring).  A parallel loop: a serial one with the max in
+    a register took 0.048 against 0.076 ms at the paper's size on one CPU thread, but would run on
+    one thread of a GPU too, three times a step."""
     d2 = 0.0
-    ti.loop_config(serialize=True)
-    for i in range(pos.shape[0]):
-        x = pos[i] - pos_ref[i]
-        d2 = ti.max(d2, ti.select(kind[i] != DEACTIVATED, x.dot(x), 0.0))
+    for i in pos:
+        if kind[i] != DEACTIVATED:
+            x = pos[i] - pos_ref[i]
+            ti.atomic_max(d2, x.dot(x))  # max is order-independent: deterministic
     return ti.sqrt(d2)
 
 
