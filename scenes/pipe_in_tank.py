@@ -191,7 +191,7 @@ def build(p):
 
 
 def build_general(p):
-    """The pipe tilted by ``tilt`` and/or with a flared or narrowed lower end (issue 14),
+    r"""The pipe tilted by ``tilt`` and/or with a flared or narrowed lower end (issue 14),
     built from shapes in the pipe's own frame (s along the axis from the lower end's
     centre, n across), then turned and moved into place:
 

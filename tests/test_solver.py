@@ -127,6 +127,76 @@ def test_deflation_coarse_matrix_is_z_transpose_a_z():
     assert np.abs(L @ L.T - E).max() <= 1e-10 * np.abs(E).max()
 
 
+def _pipe_on_a_shifted_grid(scenes_dir, shift=0.5):
+    """The pipe at its default 1.38 mm with its domain, and so the neighbour and coarse grids,
+    moved down-left by ``shift`` list cells: its fixed wall particles 4 l0 = r_lap apart then sit
+    on coarse cell boundaries (found by benchmarks/list_order_twins.py)."""
+    from tmps.constants import Constants
+    from tmps.scene import load_scene
+
+    scene = load_scene(scenes_dir / "pipe_in_tank.py")
+    h, d = Constants.from_scene(scene).r_list, scene.domain
+    scene.domain = geo.Box(d.x0 - shift * h, d.y0 - shift * h, d.x1, d.y1)
+    return scene
+
+
+def test_coarse_cells_hold_every_matrix_pair_on_a_shifted_grid(scenes_dir, monkeypatch):
+    """Every pair of the pressure matrix lies in adjacent coarse cells, so the deflation keeps its
+    coarse space, also where lattice pairs exactly r_lap apart (kept by round-off, r^2 < r_lap^2)
+    sit on the cells' boundaries.  With cells exactly r_lap wide (COARSE_MARGIN = 0) such a grid
+    dropped the coarse space at every step (the solve took 51 iterations instead of 8.7), and then
+    ran as the plain SSOR CG (with SSOR's own omega, not the deflated one's), which the step reports
+    for the health check."""
+    import tmps.constants
+
+    margin = tmps.constants.COARSE_MARGIN
+
+    def solve_once(margin):
+        monkeypatch.setattr(tmps.constants, "COARSE_MARGIN", margin)
+        solver = stepped_solver(_pipe_on_a_shifted_grid(scenes_dir), steps=1, dt=2.8e-4)
+        return solver, solver.pressure
+
+    bare, ps0 = solve_once(0.0)
+    assert ps0.info.to_numpy()[4] == 0 and bare.last.coarse_dropped  # the case the margin is for
+    assert bare.last.cg_residual <= bare.num.solver.cg_tol  # the fallback still meets the tolerance
+    # ... in the plain SSOR CG's iterations (measured: 38 both, 45 with the deflated omega 1.0; one
+    # more allowed, since the two start from the warm start in other arithmetic)
+    plain = stepped_solver(replace(_pipe_on_a_shifted_grid(scenes_dir),
+                                   numerics=replace(bare.num, solver=replace(bare.num.solver, deflation=False))),
+                           steps=1, dt=2.8e-4)
+    assert bare.last.cg_iterations <= plain.last.cg_iterations + 1
+
+    solver, ps = solve_once(margin)
+    assert ps.info.to_numpy()[4] > 0 and not solver.last.coarse_dropped
+    assert solver.last.cg_iterations < bare.last.cg_iterations / 2
+    cell = ps.coarse_cell.to_numpy()
+    start, n_len, cols = solver.nl.start.to_numpy(), ps.a_len.to_numpy(), ps.a_col.to_numpy()
+    rows = np.flatnonzero(cell >= 0)
+    i = np.repeat(rows, n_len[rows])
+    j = np.concatenate([cols[start[r]:start[r] + n_len[r]] for r in rows])
+    slow, fast = lambda c: c >> 16, lambda c: c & 0xFFFF  # noqa: E731  (linsolve_deflated's cell code)
+    assert np.all(cell[j] >= 0)
+    assert np.abs(slow(cell[j]) - slow(cell[i])).max() <= 1 and np.abs(fast(cell[j]) - fast(cell[i])).max() <= 1
+
+
+def test_health_warns_once_when_the_coarse_space_is_dropped():
+    """A deflated solve without its coarse space is correct but slow: the run warns once and counts
+    every such step (manifest: warnings.coarse_dropped)."""
+    from tmps.health import Health
+    from tmps.stepper import StepStats
+
+    health = Health(small_tank().numerics)
+    with pytest.warns(RuntimeWarning, match="coarse space"):
+        health.check(StepStats(coarse_dropped=True), 1e-4, "at step 1, t = 0.0001 s")
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the second one only counts
+        health.check(StepStats(coarse_dropped=True), 1e-4, "at step 2, t = 0.0002 s")
+        health.check(StepStats(), 1e-4, "at step 3, t = 0.0003 s")
+    assert health.warned["coarse_dropped"] == 2
+
+
 def test_deflation_cuts_the_iterations_and_keeps_the_solution():
     """Deflation removes the coarse, slow error from the SSOR CG: on the small tank's second
     step (600 unknowns) it needs under 2/3 of the iterations of SSOR alone (measured 12 against

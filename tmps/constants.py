@@ -15,6 +15,16 @@ from .kernels.weight import lattice_constants
 from .scene import Scene
 
 DIM = 2  # spatial dimensions
+# The deflation's coarse cells are this much (relatively) wider than the Laplacian's radius, so that a
+# pair the matrix keeps (r_ij^2 < r_lap^2 in floating point) always lies in adjacent cells.  A lattice
+# pair exactly r_lap apart can pass that test by round-off, and with cells exactly r_lap wide its two
+# particles fell two cells apart where they sat on cell boundaries (found: fixed wall particles 4 l0
+# apart on the boundaries of a grid shifted by half a list cell; the coarse space was dropped at
+# every step and the solve took 51 iterations instead of 8.7, ``linsolve_deflated.coarse_setup``).
+# 1e-10 is above the round-off of a cell coordinate (x - origin) / side on a grid of up to 2^15
+# cells (< 1e-11) and small enough that only particles within 1e-8 of a cell side of a boundary
+# change cell (the shipped scenes' outputs are unchanged but for one last digit of one CG residual).
+COARSE_MARGIN = 1.0e-10
 
 
 @dataclass(frozen=True)
@@ -29,6 +39,7 @@ class Constants:
     r_short: float  # m, short-list radius = (max(re_pnd, re_visc, collision_distance) + skin) l0
     r_col: float  # m, collision distance
     r_coarse: float  # m, side of the pressure solve's coarse cells (deflation) = max(deflation_cell, re_lap) l0
+    #                  times 1 + COARSE_MARGIN
     skin: float  # m, Verlet skin of the neighbour list
     n0_pnd: float  # n0 at r_pnd: reference of the source term and the density surface rule
     n0_grad: float  # n0 at r_grad: normalises the velocity divergence
@@ -58,7 +69,7 @@ class Constants:
             r_list=(num.re_max + r.skin) * l0,
             r_short=(max(r.re_pnd, r.re_visc, num.collision.distance) + r.skin) * l0,
             r_col=num.collision.distance * l0, skin=r.skin * l0,
-            r_coarse=max(num.solver.deflation_cell, r.re_lap) * l0,
+            r_coarse=max(num.solver.deflation_cell, r.re_lap) * l0 * (1.0 + COARSE_MARGIN),
             n0_pnd=pnd.n0, n0_grad=grad.n0, n0_lap=lap.n0,
             n0_grad_force=lattice_constants(r.lattice, l0, r.re_grad, r.gradient_weight).n0,
             c_lap=2 * DIM / (lap.lam * lap.n0),

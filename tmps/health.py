@@ -23,7 +23,7 @@ class Health:
 
     def __init__(self, numerics: Numerics):
         self.l0, self.solver = numerics.l0, numerics.solver
-        self.warned = {"left_domain": 0, "cg_cap": 0}
+        self.warned = {"left_domain": 0, "cg_cap": 0, "coarse_dropped": 0}
         self.cg_streak = 0
 
     def check(self, stats, dt: float, where: str) -> None:
@@ -40,6 +40,14 @@ class Health:
                               "departures are only counted (manifest: warnings.left_domain)", RuntimeWarning,
                               stacklevel=3)
             self.warned["left_domain"] += stats.left_domain
+        if stats.coarse_dropped:
+            if self.warned["coarse_dropped"] == 0:
+                warnings.warn(f"the pressure solve's deflation could not use its coarse space {where} and ran as "
+                              "the plain SSOR CG (the same tolerance, several times the iterations): its coarse "
+                              "matrix was singular, as it is where fluid has no free surface and compressibility "
+                              "= 0; later steps like it are only counted (manifest: warnings.coarse_dropped)",
+                              RuntimeWarning, stacklevel=3)
+            self.warned["coarse_dropped"] += 1
         u = stats.max_speed
         courant = u * dt / self.l0
         if courant > COURANT_FATAL:

@@ -58,6 +58,7 @@ class SolveInfo:
     residual: float = 0.0  # true relative residual ||b - A x|| / ||b|| at the end
     b_norm: float = 0.0  # ||b|| (Pa/m^2)
     initial_residual: float = 0.0  # ||b - A x0|| / ||b|| of the warm start
+    coarse_dropped: bool = False  # the deflated solve ran without its coarse space (linsolve_deflated)
 
 
 def auto_omega(deflated: bool) -> float:
@@ -220,7 +221,8 @@ class PressureSystem:
                                            int(self.coarse_nx <= self.coarse_ny), self.coarse_cell)
             linsolve_deflated.pcg_ssor_deflated(
                 *A, self.b, self.p_solve, self.ssor_xh, self.cg_r, self.cg_z, self.cg_d, self.cg_q, self.ssor_t,
-                st.cg_tol, st.cg_max_iter, self.omega, min(self.coarse_nx, self.coarse_ny), self.coarse_cell, self.coarse_map, self.coarse_agg,
+                st.cg_tol, st.cg_max_iter, self.omega, st.omega or auto_omega(False),
+                min(self.coarse_nx, self.coarse_ny), self.coarse_cell, self.coarse_map, self.coarse_agg,
                 self.coarse_az_n, self.coarse_az_col, self.coarse_az_val, self.coarse_band, self.coarse_c0,
                 self.coarse_e, self.info)
         elif st.precond == "ssor":
@@ -230,9 +232,9 @@ class PressureSystem:
             linsolve.pcg_jacobi(nl.start, self.a_len, self.a_col, self.a_val, self.diag, self.b, self.p_solve,
                                 self.cg_r, self.cg_z, self.cg_d, self.cg_q, st.cg_tol, st.cg_max_iter, self.info)
         self._store_pressure(s)
-        it, res, b_norm, res0, _, _ = linsolve.solve_info(self.info)
+        it, res, b_norm, res0, cells, _ = linsolve.solve_info(self.info)
         return SolveInfo(iterations=int(it), residual=float(res), b_norm=float(b_norm),
-                         initial_residual=float(res0))
+                         initial_residual=float(res0), coarse_dropped=bool(self.deflated and cells == 0))
 
     # -- host views (tests, benchmarks) --------------------------------------
     def unknowns(self, s: ParticleState) -> np.ndarray:

@@ -55,6 +55,7 @@ class StepStats:
     nonfinite: int = 0  # active particles with a NaN or inf in position, velocity or pressure
     max_speed: float = 0.0  # m/s, over fluid particles at the end of the step
     max_density_ratio: float = 0.0  # max n*/n0 over fluid particles (stage 3)
+    coarse_dropped: bool = False  # the deflated solve ran without its coarse space (``SolveInfo``)
 
 
 @dataclass
@@ -191,7 +192,7 @@ class Solver:
             self.nl.stale = True  # the next refresh rebuilds: deactivated particles leave every list
         return StepStats(cg_iterations=solve.iterations, cg_residual=solve.residual, left_domain=left,
                          nonfinite=int(bad), max_speed=float(umax),
-                         max_density_ratio=float(nmax) / self.const.n0_pnd)
+                         max_density_ratio=float(nmax) / self.const.n0_pnd, coarse_dropped=solve.coarse_dropped)
 
     @property
     def budget(self) -> EnergyBudget:

@@ -33,8 +33,9 @@ CG runs on the correction from the warm start x0; at the end
 
 and the true residual is checked as in ``pcg_ssor`` (restarted with a tighter goal if
 it misses ``tol``).  If the coarse space cannot be built (a row touching more than 9
-cells, a band wider than the storage, a pivot below 1e-10 of E's diagonal) the solve runs without it
-and says so in info[4].
+cells, a band wider than the storage, a pivot below 1e-10 of E's diagonal) the solve runs without it,
+as the plain SSOR CG with that solver's relaxation factor (``omega_plain``), and says so in info[4]
+(the run warns: ``tmps.health``).
 """
 
 import taichi as ti
@@ -210,21 +211,24 @@ def lower_solve_prolong(a_start, a_lo, a_col, a_val, diag, inv_omega, d, t, az_n
 def pcg_ssor_deflated(a_start: ti.template(), a_lo: ti.template(), a_len: ti.template(), a_col: ti.template(),
                       a_val: ti.template(), diag: ti.template(), b: ti.template(), x: ti.template(),
                       xh: ti.template(), r: ti.template(), z: ti.template(), d: ti.template(), q: ti.template(),
-                      t: ti.template(), tol: ti.f64, max_iter: ti.i32, omega: ti.f64, nf: ti.i32, cell: ti.template(),
+                      t: ti.template(), tol: ti.f64, max_iter: ti.i32, omega: ti.f64, omega_plain: ti.f64,
+                      nf: ti.i32, cell: ti.template(),
                       cell_map: ti.template(), agg: ti.template(), az_n: ti.template(), az_col: ti.template(),
                       az_val: ti.template(), eb: ti.template(), c0: ti.template(), ce: ti.template(),
                       info: ti.template()):
     """Deflated SSOR-CG (module docstring): solve A x = b from the initial x.
 
     info = [iterations, true relative residual, ||b||, initial relative residual,
-    coarse cells used (0: the coarse space could not be built), coarse half-bandwidth]."""
+    coarse cells used (0: the coarse space could not be built), coarse half-bandwidth].
+    omega relaxes the deflated sweeps, omega_plain those of the plain SSOR CG this becomes
+    without its coarse space."""
     ti.loop_config(serialize=True)
     for _ in range(1):
         n = b.shape[0]
-        inv_omega = 1.0 / omega
         b_norm = norm(b, n)
         m, bw, ok = coarse_setup(a_start, a_len, a_col, a_val, diag, cell, cell_map, agg, az_n, az_col, az_val,
                                  eb, nf, n)
+        inv_omega = 1.0 / omega if ok == 1 else 1.0 / omega_plain
         info[3] = 0.0
         it = 0
         tighten = ti.cast(1.0, ti.f64)  # on the goal (``ssor_goal``), until the true residual meets tol
