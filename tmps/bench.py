@@ -290,7 +290,7 @@ def plot_pareto(rows: list[dict], path: Path, against: list | None = None, point
         return
     pts = [(float(r["wall_s"]), max(float(r["error"]), 1e-12)) for r in ok]
     front = set(pareto_front(pts))
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = plt.subplots(figsize=(9, 4.5))
     for k, (label, other) in enumerate(against or []):
         o = _finished(other)
         opts = [(float(r["wall_s"]), max(float(r["error"]), 1e-12)) for r in o]
@@ -311,7 +311,8 @@ def plot_pareto(rows: list[dict], path: Path, against: list | None = None, point
     ax.set_yscale("log")
     ax.set_xlabel("wall time (s)")
     ax.set_ylabel("error (the scene's metric)")
-    ax.legend()
+    ax.margins(x=0.08, y=0.12)  # no point on the frame
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside the axes: it hides no point
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
