@@ -93,13 +93,12 @@ def main(argv=None) -> int:
     if not Path(a.ref).is_file():
         print(f"list_order_twins: --ref {a.ref} is not a file", file=sys.stderr)
         return 2
-    sys.path.insert(0, str(ROOT))
     import numpy as np
 
+    import _scene_args  # the repository root onto sys.path; the scene or one clear line
     from tmps.outputs.series import read_series
-    from tmps.scene import load_scene
 
-    scene = load_scene(a.scene, a.preset, dict(s.split("=", 1) for s in a.set))
+    scene = _scene_args.load(a, "list_order_twins")
     if scene.error_metric is None:
         print(f"list_order_twins: the scene {scene.name} has no error_metric to compare twins with", file=sys.stderr)
         return 2

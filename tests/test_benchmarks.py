@@ -51,3 +51,22 @@ def test_launch_overhead_times_both_launch_paths():
     rows = [r for r in _table(out.stdout, "") if r[0] not in ("kernel", "---")]
     assert len(rows) == 5, out.stdout
     assert all(float(r[1]) > 0 and float(r[2]) > 0 for r in rows)
+
+
+def test_list_order_twins_are_round_off_twins(tmp_path):
+    """benchmarks/list_order_twins.py: the twins of a shifted neighbour grid run the same physics
+    with their sums in another order, so after 25 steps of the 2 mm pipe they differ, by round-off
+    grown through the flow (measured: 2e-11 m, 1e-8 l0), far below anything physical (bound:
+    1e-6 l0), and both get a row of the table."""
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "list_order_twins.py"), "scenes/pipe_in_tank.py",
+                          str(tmp_path), "--shifts", "0,0.5", "--set", "l0=2e-3", "--set", "t_end=0.01",
+                          "--set", "snapshot_every=0.01", "--label", "smoke"],
+                         cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    rows = _table(out.stdout, "smoke")
+    assert [r[1] for r in rows] == ["0", "0.5"], out.stdout
+    import numpy as np
+
+    a, b = (np.load(tmp_path / f"shift_{s}" / "snapshots" / "snap_000001.npz") for s in ("0", "0.5"))
+    d = np.abs(a["pos"] - b["pos"]).max()
+    assert 0.0 < d < 1e-6 * 2e-3
