@@ -18,7 +18,9 @@ core (``--jobs`` at a time; with --jobs 2 on a 2-core machine the wall times are
 into OUT/shift_<s>.  The error is the scene's own metric (``error_metric``, the column
 length's RMS difference relative to the reference's peak for the pipe) against ``--ref``, a
 csv of t and column length (default: the pipe's 0.69 mm curve,
-benchmarks/results/pipe/pipe_l0.69.csv), so the scene must write a ``column_length`` series.  Prints one markdown row per twin and the range.
+benchmarks/results/pipe/pipe_l0.69.csv), so the scene must write a ``column_length`` series;
+with ``--ref none`` the twins are only run (their folders hold the series to compare).  Prints
+one markdown row per twin and the range.
 Example (the pipe at its default 1.38 mm, cg_tol 1e-5):
 
     python benchmarks/list_order_twins.py scenes/pipe_in_tank.py twins_tol1e-5 --set cg_tol=1e-5
@@ -79,7 +81,8 @@ def main(argv=None) -> int:
     p.add_argument("--jobs", type=int, default=1)
     p.add_argument("--preset")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
-    p.add_argument("--ref", default=str(DEFAULT_REF), help="csv of t and the reference curve")
+    p.add_argument("--ref", default=str(DEFAULT_REF),
+                   help="csv of t and column length, or 'none' to run the twins without comparing")
     p.add_argument("--label", default="", help="a name for the setting, for the table")
     a = p.parse_args(argv)
     try:
@@ -90,8 +93,10 @@ def main(argv=None) -> int:
     if not all(0.0 <= s < 1.0 for s in shifts) or a.jobs < 1:
         print("list_order_twins: every shift must be in [0, 1) and --jobs at least 1", file=sys.stderr)
         return 2
-    if not Path(a.ref).is_file():
-        print(f"list_order_twins: --ref {a.ref} is not a file", file=sys.stderr)
+    compare = a.ref != "none"
+    if compare and not Path(a.ref).is_file():
+        print(f"list_order_twins: --ref {a.ref} is not a file (or 'none': run the twins, compare nothing)",
+              file=sys.stderr)
         return 2
     import numpy as np
 
@@ -99,30 +104,35 @@ def main(argv=None) -> int:
     from tmps.outputs.series import read_series
 
     scene = _scene_args.load(a, "list_order_twins")
-    if scene.error_metric is None:
-        print(f"list_order_twins: the scene {scene.name} has no error_metric to compare twins with", file=sys.stderr)
+    if compare and scene.error_metric is None:
+        print(f"list_order_twins: the scene {scene.name} has no error_metric to compare twins with; "
+              "pass --ref none to run them only", file=sys.stderr)
         return 2
-    ref_rows = np.loadtxt(a.ref, delimiter=",", skiprows=1)
-    ref = {"t": ref_rows[:, 0], "column_length": ref_rows[:, 1]}
+    if compare:
+        ref_rows = np.loadtxt(a.ref, delimiter=",", skiprows=1)
+        ref = {"t": ref_rows[:, 0], "column_length": ref_rows[:, 1]}
     with ThreadPoolExecutor(a.jobs) as pool:
         outs = list(pool.map(lambda ks: run_twin(a, ks[1], ks[0] % a.jobs), enumerate(shifts)))
     print("| setting | shift (cells) | error | peak (mm) | steps | mean CG iterations | wall (s) |\n|---|---|---|---|---|---|---|")
-    errors = []
+    errors, done = [], 0
     for s, out in zip(shifts, outs):
         try:
             m = json.loads((out / "manifest.json").read_text())
             ser = read_series(out / "series.csv")
         except (OSError, ValueError):
             continue
-        e = scene.error_metric(ser, ref)
-        errors.append(e["error"])
-        print(f"| {a.label or ' '.join(a.set) or 'default'} | {s:g} | {100 * e['error']:.2f} % | "
-              f"{1e3 * e['peak_m']:.1f} | {m['steps']} | {np.mean(ser['cg_iterations']):.2f} | {m['wall_s']:.1f} |")
+        done += m.get("status") == "finished"
+        err = peak = ""
+        if compare:
+            e = scene.error_metric(ser, ref)
+            errors.append(e["error"])
+            err, peak = f"{100 * e['error']:.2f} %", f"{1e3 * e['peak_m']:.1f}"
+        print(f"| {a.label or ' '.join(a.set) or 'default'} | {s:g} | {err} | {peak} | {m['steps']} | "
+              f"{np.mean(ser['cg_iterations']):.2f} | {m['wall_s']:.1f} |")
     if errors:
         print(f"range {100 * min(errors):.2f}-{100 * max(errors):.2f} %, mean {100 * np.mean(errors):.2f} % "
               f"over {len(errors)} twins")
-    return 0 if len(errors) == len(shifts) else 1
-
+    return 0 if done == len(shifts) else 1
 
 if __name__ == "__main__":
     sys.exit(main())

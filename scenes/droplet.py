@@ -10,7 +10,11 @@ fluid particle a pressure unknown (free_surface = spp, gradient = sum), and
 dt an eighth of the capillary limit.  ``--preset paper`` runs the paper's
 model instead (chord force, p = 0 on the surface, p_hat = min gradient),
 which needs 100 times water's viscosity: at 1e-6 that drop heats up and
-breaks apart within about 0.05 s (measured; FINDINGS_drop.md).
+breaks apart within about 0.05 s (measured; FINDINGS_drop.md).  Even at 1e-4
+it heats up slowly: a square drop at R = 10 l0 rounds off by 0.04 s in every
+round-off twin of the list order, but by 0.15 s two of eight twins carry
+1.2-3 times the rounding's peak kinetic energy
+(benchmarks/list_order_twins.py; tests/test_surface_tension.py).
 
 What to expect (measured, benchmarks/results/free_surface/FINDINGS_csf_drop.md):
     circle   stays round and still: no particle leaves R + 3 l0, kinetic
