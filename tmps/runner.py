@@ -74,10 +74,12 @@ class Runner:
 
     def __init__(self, scene: Scene, out: str | Path, *, arch: str | None = None, progress: bool = True,
                  frames_every: float = 0.0, vtk: bool = False, checkpoint_every: float = 0.0, gui: bool = False):
-        from .render.live import LiveWindow
-
         self.scene, self.out, self.progress_on = scene, Path(out), progress
-        live = LiveWindow(scene) if gui else None  # refuses before ti.init where there is no display
+        live = None
+        if gui:  # the renderer's import (about 40 ms) only where a window is asked for
+            from .render.live import LiveWindow
+
+            live = LiveWindow(scene)  # refuses before ti.init where there is no display
         b = scene.numerics.backend
         backend.init(arch=arch, precision=b.precision, threads=b.threads or None)
         from .stepper import Solver
