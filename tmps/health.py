@@ -43,9 +43,10 @@ class Health:
         if stats.coarse_dropped:
             if self.warned["coarse_dropped"] == 0:
                 warnings.warn(f"the pressure solve's deflation could not use its coarse space {where} and ran as "
-                              "the plain SSOR CG (the same tolerance, several times the iterations): its coarse "
-                              "matrix was singular, as it is where fluid has no free surface and compressibility "
-                              "= 0; later steps like it are only counted (manifest: warnings.coarse_dropped)",
+                              "the plain SSOR CG (the same tolerance, several times the iterations), most likely because "
+                              "its coarse matrix was singular, as it is where fluid has no free surface and "
+                              "compressibility = 0; later steps like it are only counted (manifest: "
+                              "warnings.coarse_dropped)",
                               RuntimeWarning, stacklevel=3)
             self.warned["coarse_dropped"] += 1
         u = stats.max_speed
