@@ -14,8 +14,9 @@ How: shifting the neighbour grid's origin by s cells (s in [0, 1)) moves particl
 cells, so every row of the list, and every sum over it, comes in another order; the physics,
 the particle order (and so the SSOR sweeps' order) and every radius stay the same.  Each twin
 is ``tmps run SCENE --no-render --checkpoint-every 0`` in a process of its own, pinned to one
-core (``--jobs`` at a time; with --jobs 2 on a 2-core machine the wall times are not timings),
-into OUT/shift_<s>.  The error is the scene's own metric (``error_metric``, the column
+core (``--jobs`` at a time, on cores 0 to jobs - 1 through ``TMPS_CORE``; with --jobs 2 on a
+2-core machine the wall times are not timings), into OUT/shift_<s> (twins already there are
+kept unless ``--force``).  The error is the scene's own metric (``error_metric``, the column
 length's RMS difference relative to the reference's peak for the pipe) against ``--ref``, a
 csv of t and column length (default: the pipe's 0.69 mm curve,
 benchmarks/results/pipe/pipe_l0.69.csv), so the scene must write a ``column_length`` series;
@@ -56,20 +57,23 @@ sys.exit(main(sys.argv[2:]))
 """
 
 
-def run_twin(args, shift: float, core: int) -> Path:
+def run_twin(args, shift: float, core: int) -> Path | None:
+    """Run one twin into OUT/shift_<shift>; its folder, or None if the run did not finish."""
     out = Path(args.out) / f"shift_{shift:g}"
     cmd = [sys.executable, "-c", CHILD, str(shift), "run", args.scene, "--no-render", "--checkpoint-every", "0",
-           "--quiet", "--force", "--out", str(out)]
+           "--quiet", "--out", str(out)] + (["--force"] if args.force else [])
     if args.preset:
         cmd += ["--preset", args.preset]
     for s in args.set:
         cmd += ["--set", s]
-    if hasattr(os, "sched_setaffinity") and args.jobs > 1:
-        cmd = ["taskset", "-c", str(core)] + cmd
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    if args.jobs > 1:
+        env["TMPS_CORE"] = str(core)  # tmps pins its one thread to this core (tmps.backend)
     rc = subprocess.run(cmd, env=env).returncode
     if rc != 0:
-        print(f"list_order_twins: the twin with shift {shift:g} exited with {rc} (see {out})", file=sys.stderr)
+        print(f"list_order_twins: the twin with shift {shift:g} exited with {rc} (see {out}); it is left out",
+              file=sys.stderr)
+        return None
     return out
 
 
@@ -84,6 +88,8 @@ def main(argv=None) -> int:
     p.add_argument("--ref", default=str(DEFAULT_REF),
                    help="csv of t and column length, or 'none' to run the twins without comparing")
     p.add_argument("--label", default="", help="a name for the setting, for the table")
+    p.add_argument("--force", action="store_true", help="replace twins already in OUT (otherwise they are kept "
+                   "and that twin's run refuses)")
     a = p.parse_args(argv)
     try:
         shifts = [float(s) for s in a.shifts.split(",")]
@@ -116,6 +122,8 @@ def main(argv=None) -> int:
     print("| setting | shift (cells) | error | peak (mm) | steps | mean CG iterations | wall (s) |\n|---|---|---|---|---|---|---|")
     errors, done = [], 0
     for s, out in zip(shifts, outs):
+        if out is None:
+            continue
         try:
             m = json.loads((out / "manifest.json").read_text())
             ser = read_series(out / "series.csv")
