@@ -18,6 +18,7 @@ def test_pipe_width_worksheet_prints_periods_near_the_rigid_column_estimate(tmp_
     for width, peak, rest, period, rigid, ratio in (tuple(map(float, row)) for row in rows):
         assert peak > 1.3 * rest  # the column overshoots its rest length (measured 1.46 to 1.58 times)
         # measured 0.958 to 1.20 at l0 = 2 mm (the narrowest pipe, four particles across, is
-        # slowed by its walls); the estimate is a rigid-column model, so a wide band
+        # slowed by its walls), 0.96 to 1.29 over four round-off twins of each run
+        # (benchmarks/list_order_twins.py); the estimate is a rigid-column model, so a wide band
         assert 0.8 < ratio < 1.4, (width, ratio)
     assert (tmp_path / "column_lengths.png").stat().st_size > 10_000
