@@ -21,7 +21,8 @@ four particles across, is held back by its walls and swings 20-30 % slower
 estimate itself hardly changes with the width: a wider pipe holds a
 shorter column at rest, but draws on a longer added length.
 
-Run (about 1 min on one core; CI runs it shorter, with --t-end 0.7):
+Run (about 1 min on one core; CI runs it shorter, with --t-end 0.7; --force replaces the runs of
+an earlier worksheet in --out, which are otherwise kept):
     python examples/pipe_width_worksheet.py
     python examples/pipe_width_worksheet.py --widths 0.006,0.010,0.016 --out renders/worksheet
 """
@@ -29,6 +30,7 @@ Run (about 1 min on one core; CI runs it shorter, with --t-end 0.7):
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -64,12 +66,17 @@ def main(argv=None) -> int:
     ap.add_argument("--l0", type=float, default=2.0e-3, help="particle spacing (m)")
     ap.add_argument("--t-end", type=float, default=1.0, help="simulated time of each run (s)")
     ap.add_argument("--out", default="renders/worksheet", help="folder for the runs and the plot")
+    ap.add_argument("--force", action="store_true", help="replace the runs of an earlier worksheet in --out")
     args = ap.parse_args(argv)
     out = Path(args.out)
     rows = []
     for w in (float(x) for x in args.widths.split(",")):
-        run = tmps.run(SCENE, out / f"w{w * 1e3:g}mm", preset="classroom", force=True, progress=False,
-                       checkpoint_every=0, pipe_width=w, l0=args.l0, t_end=args.t_end)
+        try:
+            run = tmps.run(SCENE, out / f"w{w * 1e3:g}mm", preset="classroom", force=args.force, progress=False,
+                           checkpoint_every=0, pipe_width=w, l0=args.l0, t_end=args.t_end)
+        except FileExistsError as e:  # tmps.runner.RunDirExists: an earlier worksheet's run is kept
+            print(f"pipe_width_worksheet: {e}; or pass --force to this script", file=sys.stderr)
+            return 2
         s, pred = run.series, run.manifest["predictions"]
         T = first_period(s["t"], s["column_length"], pred["column_length_eq_m"])
         rows.append((w, run, T, pred["rigid_column_period_s"], pred["column_length_eq_m"]))

@@ -22,3 +22,8 @@ def test_pipe_width_worksheet_prints_periods_near_the_rigid_column_estimate(tmp_
         # (benchmarks/list_order_twins.py); the estimate is a rigid-column model, so a wide band
         assert 0.8 < ratio < 1.4, (width, ratio)
     assert (tmp_path / "column_lengths.png").stat().st_size > 10_000
+    # a second worksheet into the same folder keeps the first one's runs unless --force
+    again = subprocess.run([sys.executable, str(ROOT / "examples" / "pipe_width_worksheet.py"), "--t-end", "0.7",
+                            "--out", str(tmp_path)], capture_output=True, text=True, timeout=600)
+    assert again.returncode == 2 and "already holds results" in again.stderr, again.stderr[-2000:]
+    assert "Traceback" not in again.stderr
