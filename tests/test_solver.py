@@ -148,8 +148,9 @@ def test_coarse_cells_hold_every_matrix_pair_on_a_shifted_grid(scenes_dir, monke
     ran as the plain SSOR CG (with SSOR's own omega, not the deflated one's), which the step reports
     for the health check."""
     import tmps.constants
+    from tmps.kernels.linsolve_deflated import CODE_BITS, FAST_MASK
 
-    margin = tmps.constants.COARSE_MARGIN
+    default_margin = tmps.constants.COARSE_MARGIN
 
     def solve_once(margin):
         monkeypatch.setattr(tmps.constants, "COARSE_MARGIN", margin)
@@ -166,7 +167,7 @@ def test_coarse_cells_hold_every_matrix_pair_on_a_shifted_grid(scenes_dir, monke
                            steps=1, dt=2.8e-4)
     assert bare.last.cg_iterations <= plain.last.cg_iterations + 1
 
-    solver, ps = solve_once(margin)
+    solver, ps = solve_once(default_margin)
     assert ps.info.to_numpy()[4] > 0 and not solver.last.coarse_dropped
     assert solver.last.cg_iterations < bare.last.cg_iterations / 2
     cell = ps.coarse_cell.to_numpy()
@@ -174,7 +175,7 @@ def test_coarse_cells_hold_every_matrix_pair_on_a_shifted_grid(scenes_dir, monke
     rows = np.flatnonzero(cell >= 0)
     i = np.repeat(rows, n_len[rows])
     j = np.concatenate([cols[start[r]:start[r] + n_len[r]] for r in rows])
-    slow, fast = lambda c: c >> 16, lambda c: c & 0xFFFF  # noqa: E731  (linsolve_deflated's cell code)
+    slow, fast = lambda c: c >> CODE_BITS, lambda c: c & FAST_MASK  # noqa: E731  (the coarse cell code)
     assert np.all(cell[j] >= 0)
     assert np.abs(slow(cell[j]) - slow(cell[i])).max() <= 1 and np.abs(fast(cell[j]) - fast(cell[i])).max() <= 1
 

@@ -128,7 +128,11 @@ class PressureSystem:
     def omega(self) -> float:
         """The SSOR relaxation factor: the setting, or with omega = 0 ``auto_omega`` of the solver
         that runs (derived, so a solver switched to or from the deflation takes its own)."""
-        return self.settings.omega or auto_omega(self.deflated)
+        return self.omega_of(self.deflated)
+
+    def omega_of(self, deflated: bool) -> float:
+        """The SSOR relaxation factor of the deflated (or the plain) SSOR CG: the setting, or ``auto_omega``."""
+        return self.settings.omega or auto_omega(deflated)
 
     def _alloc_coarse(self, count: int, nl, h: float) -> bool:
         """The deflation's coarse grid (cells of side h, in m, over the neighbour grid's box) and its
@@ -221,7 +225,7 @@ class PressureSystem:
                                            int(self.coarse_nx <= self.coarse_ny), self.coarse_cell)
             linsolve_deflated.pcg_ssor_deflated(
                 *A, self.b, self.p_solve, self.ssor_xh, self.cg_r, self.cg_z, self.cg_d, self.cg_q, self.ssor_t,
-                st.cg_tol, st.cg_max_iter, self.omega, st.omega or auto_omega(False),
+                st.cg_tol, st.cg_max_iter, self.omega, self.omega_of(False),
                 min(self.coarse_nx, self.coarse_ny), self.coarse_cell, self.coarse_map, self.coarse_agg,
                 self.coarse_az_n, self.coarse_az_col, self.coarse_az_val, self.coarse_band, self.coarse_c0,
                 self.coarse_e, self.info)
