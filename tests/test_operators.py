@@ -13,7 +13,7 @@ import taichi as ti
 from helpers import interior, lattice_block, scene_from_particles
 
 from tmps.kernels import correction, explicit, pressure
-from tmps.kernels.weight import WEIGHTS, w, w_over_r2
+from tmps.kernels.weight import WEIGHTS, w, w_host, w_over_r2
 from tmps.stepper import Solver
 
 L0 = 1e-3
@@ -154,3 +154,27 @@ def test_w_over_r2_is_w_of_r_over_r2(weight):
     # toward re; classic: re/r^3 - 1/r^2; measured at most 1.1e-14 / r^2)
     ri = r[inside]
     assert np.all(np.abs(over[inside] - plain[inside]) <= 1e-14 * (1 / ri**2 + re / ri**3))
+
+
+@ti.kernel
+def _weight_only(r: ti.template(), re: float, wk: ti.template(), out: ti.template()):
+    for i in r:
+        out[i] = w(r[i], re, wk)
+
+
+@pytest.mark.parametrize("weight", ["paper", "classic"])
+def test_weight_is_zero_at_r0_and_from_re_and_matches_the_host_form(weight):
+    """``weight.w`` (selected without a branch for the classic weight) is exactly 0 at r = 0, at
+    r = re and beyond, and equals the host form ``w_host`` inside to a few ulps."""
+    re = 4e-3
+    r = np.concatenate([[0.0], np.linspace(1e-4, 5e-3, 200), [re, np.nextafter(re, 0.0), np.nextafter(re, 1.0)]])
+    f_r, f_w = ti.field(ti.f64, len(r)), ti.field(ti.f64, len(r))
+    f_r.from_numpy(r)
+    _weight_only(f_r, re, WEIGHTS[weight], f_w)
+    got, want = f_w.to_numpy(), w_host(r, re, weight)
+    assert got[0] == 0.0 and np.all(got[r >= re] == 0.0)
+    inside = (r > 0) & (r < re)
+    assert np.all(got[inside] > 0.0)
+    # a few ulps of the terms' size (paper: 1 and r^2/re^2; classic: re/r and 1)
+    ri = r[inside]
+    assert np.all(np.abs(got[inside] - want[inside]) <= 4 * np.finfo(float).eps * np.maximum(1.0, re / ri))

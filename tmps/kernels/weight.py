@@ -20,13 +20,22 @@ WEIGHTS = {"paper": 0, "classic": 1}
 
 @ti.func
 def w(r, re, wk: ti.template()):
-    """Weight of a pair at distance r (m) for radius re (m); wk = WEIGHTS[name]."""
+    """Weight of a pair at distance r (m) for radius re (m); wk = WEIGHTS[name] (paper eq. 1;
+    classic: Koshizuka and Oka 1996).
+
+    The classic weight is computed for every pair and then selected (no branch on the radius):
+    once the flow has stirred the lattice, which slots of a row lie beyond re is irregular and a
+    branch on it is mispredicted; the paper preset 0.28 s into its run, number density 1.22 ->
+    0.91 ms and viscosity 1.16 -> 0.87 ms a step, and the same bits (``benchmarks/same_outputs.py``).
+    On the perfect lattice of t = 0 the branch predicts every slot, so a profile of the first
+    steps does not show it.  The paper weight keeps its branch: selected, LLVM's fast-math
+    rewrites its division and the last bit of some weights changes."""
     out = 0.0
-    if r > 0.0 and r < re:
-        if ti.static(wk == 0):
+    if ti.static(wk == 0):
+        if r > 0.0 and r < re:
             out = 1.0 - (r * r) / (re * re)
-        else:
-            out = re / r - 1.0
+    else:
+        out = ti.select((r > 0.0) & (r < re), re / ti.select(r > 0.0, r, re) - 1.0, 0.0)
     return out
 
 
@@ -35,15 +44,17 @@ def w_over_r2(r2, re, wk: ti.template()):
     """w(r) / r^2 of a pair at squared distance r2 (m^2), 0 outside (0, re): the factor of the
     MPS gradient and divergence (paper eqs. 4 and 5's neighbours).  One square root and one
     division (classic: (re / r - 1) / r^2 = (re q - 1) q^2, q = 1 / r), where w(sqrt(r2)) / r2
-    takes a square root and two divisions."""
-    out = 0.0
-    if r2 > 0.0 and r2 < re * re:
-        if ti.static(wk == 0):
-            out = 1.0 / r2 - 1.0 / (re * re)
-        else:
-            q = 1.0 / ti.sqrt(r2)
-            out = (re * q - 1.0) * q * q
-    return out
+    takes a square root and two divisions.  Computed for every slot and then selected, without a
+    branch on the radius (``w``; for both weights the same bits as the branch)."""
+    inside = (r2 > 0.0) & (r2 < re * re)
+    r2s = ti.select(r2 > 0.0, r2, re * re)  # no division by 0 for the pair i-i
+    val = 0.0
+    if ti.static(wk == 0):
+        val = 1.0 / r2s - 1.0 / (re * re)
+    else:
+        q = 1.0 / ti.sqrt(r2s)
+        val = (re * q - 1.0) * q * q
+    return ti.select(inside, val, 0.0)
 
 
 def w_host(r: np.ndarray, re: float, weight: str) -> np.ndarray:
