@@ -10,7 +10,10 @@ one thread, as the scenes' default.  Example (the paper preset at the --dt auto 
     python benchmarks/kernel_profile.py scenes/pipe_in_tank.py --preset paper --dt 1.4e-4
 
 The machine is noisy: compare two settings within one invocation of each, one after the
-other, and quote ratios.
+other, and quote ratios.  Profile late in a run too (``--warm 2000`` for the paper preset,
+t = 0.28 s): on the perfect lattice of the first steps every branch on a pair's radius is
+predicted, and the walks cost 20-40 % less than they will once the flow has stirred it
+(``benchmarks/results/speed/FINDINGS_eighth_pass.md``).
 """
 
 from __future__ import annotations
