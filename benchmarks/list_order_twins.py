@@ -32,8 +32,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import queue
-import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -58,9 +56,12 @@ sys.exit(main(sys.argv[2:]))
 """
 
 
-def run_twin(args, shift: float, cores: queue.Queue) -> Path | None:
-    """Run one twin into OUT/shift_<shift>; its folder, or None if the run did not finish.  It takes
-    a core from ``cores`` for its duration (as ``tmps bench``'s runs do), so no two twins share one."""
+def run_twin(args, shift: float, cores) -> Path | None:
+    """Run one twin into OUT/shift_<shift>; its folder, or None if the run did not finish.  With
+    ``cores`` (``tmps.bench.core_queue``) it takes a core for its duration, as ``tmps bench``'s runs
+    do, so no two twins share one."""
+    from tmps.bench import run_on_a_core
+
     out = Path(args.out) / f"shift_{shift:g}"
     cmd = [sys.executable, "-c", CHILD, str(shift), "run", args.scene, "--no-render", "--checkpoint-every", "0",
            "--quiet", "--out", str(out)] + (["--force"] if args.force else [])
@@ -69,13 +70,7 @@ def run_twin(args, shift: float, cores: queue.Queue) -> Path | None:
     for s in args.set:
         cmd += ["--set", s]
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    core = cores.get()
-    if args.jobs > 1:
-        env["TMPS_CORE"] = str(core)  # tmps pins its one thread to this core (tmps.backend)
-    try:
-        rc = subprocess.run(cmd, env=env).returncode
-    finally:
-        cores.put(core)
+    rc = run_on_a_core(cmd, cores, env=env).returncode
     if rc != 0:
         print(f"list_order_twins: the twin with shift {shift:g} exited with {rc} (see {out}); it is left out",
               file=sys.stderr)
@@ -123,9 +118,9 @@ def main(argv=None) -> int:
     if compare:
         ref_rows = np.loadtxt(a.ref, delimiter=",", skiprows=1)
         ref = {"t": ref_rows[:, 0], "column_length": ref_rows[:, 1]}
-    cores = queue.Queue()
-    for k in range(a.jobs):
-        cores.put(k)
+    from tmps.bench import core_queue
+
+    cores = core_queue(a.jobs) if a.jobs > 1 else None
     with ThreadPoolExecutor(a.jobs) as pool:
         outs = list(pool.map(lambda shift: run_twin(a, shift, cores), shifts))
     print("| setting | shift (cells) | error | peak (mm) | steps | mean CG iterations | wall (s) |\n|---|---|---|---|---|---|---|")

@@ -92,11 +92,32 @@ def _is_number(v: str) -> bool:
         return False
 
 
+def core_queue(jobs: int) -> queue.Queue:
+    """The core indices 0 .. jobs - 1, one per concurrent run, for ``run_on_a_core``."""
+    cores = queue.Queue()
+    for k in range(jobs):
+        cores.put(k)
+    return cores
+
+
+def run_on_a_core(cmd: list[str], cores: queue.Queue | None, env: dict | None = None,
+                  **kwargs) -> subprocess.CompletedProcess:
+    """``subprocess.run(cmd, **kwargs)`` holding a core from ``cores`` for the run's duration, the
+    process pinned to it (``TMPS_CORE``, ``backend.pin_to_one_core``), so no two concurrent runs
+    share one; ``cores`` None: unpinned."""
+    if cores is None:
+        return subprocess.run(cmd, env=env, **kwargs)
+    core = cores.get()
+    try:
+        return subprocess.run(cmd, env=dict(env if env is not None else os.environ, TMPS_CORE=str(core)), **kwargs)
+    finally:
+        cores.put(core)
+
+
 def run_one(scene: str, label: str, overrides: dict, t_end: str | None, out: Path, single_thread: bool,
             cores: queue.Queue | None = None) -> dict:
     """One ``tmps run`` subprocess; returns its manifest, or a failure record.  With
-    ``cores`` (a queue of core indices, one per concurrent job) the run takes a core for its
-    duration and is pinned to it (``TMPS_CORE``, ``backend.pin_to_one_core``)."""
+    ``cores`` (``core_queue``) the run takes a core for its duration (``run_on_a_core``)."""
     run_dir = out / "runs" / label.replace("/", "_")
     ov = dict(overrides)
     if single_thread:
@@ -107,14 +128,8 @@ def run_one(scene: str, label: str, overrides: dict, t_end: str | None, out: Pat
         args += ["--t-end", t_end]
     for k, v in ov.items():
         args += ["--set", f"{k}={v}"]
-    core = cores.get() if cores is not None else None
-    env = dict(os.environ, TMPS_CORE=str(core)) if core is not None else None
     t0 = time.monotonic()
-    try:
-        proc = subprocess.run(args, capture_output=True, text=True, env=env)
-    finally:
-        if core is not None:
-            cores.put(core)
+    proc = run_on_a_core(args, cores, capture_output=True, text=True)
     man_path = run_dir / "manifest.json"
     man = json.loads(man_path.read_text()) if man_path.exists() else {"status": "failed", "reason": proc.stderr[-500:]}
     man["bench_wall_s"] = time.monotonic() - t0
@@ -193,11 +208,7 @@ def bench(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     single = args.jobs > 1
     with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        cores = None
-        if single:  # each concurrent run pinned to its own core
-            cores = queue.Queue()
-            for k in range(args.jobs):
-                cores.put(k)
+        cores = core_queue(args.jobs) if single else None  # each concurrent run pinned to its own core
         mans = list(pool.map(lambda lr: run_one(args.scene, lr[0], lr[1], args.t_end, out, single, cores), runs))
     ref_man = mans[0]
     if ref_man.get("status") != "finished":
