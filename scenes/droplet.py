@@ -54,7 +54,7 @@ PARAMETERS = {
     # re_st = 1.5 l0 (chord only): between the first (l0) and second (2 l0) neighbours along the
     # surface; at 1.0 l0 a moving surface loses its partners (measured, tests/test_surface_tension.py)
     **with_surface_tension(common(g=0.0, nu=1.0e-6, t_end=0.3, l0=0.5e-3, snapshot_every=0.01,
-                                  series_every=1.0e-3), re_st=1.5, st_model="csf", capillary_factor=0.125),
+                                  series_every=1.0e-3), re_st=1.5),
     "shape": Param("ellipse", "", "initial shape (all of area pi radius^2): circle, square or ellipse",
                    choices=("circle", "square", "ellipse")),
     "radius": Param(5.0e-3, "m", "radius R of the circle of equal area", (1.0e-4, 1.0)),
@@ -70,8 +70,7 @@ PRESETS = {
     "fine": {"l0": 1.0e-3 / 6.0},  # R = 30 l0
     # the paper's model (III.2, eqs. 8-14, p = 0 on surface particles, p_hat = min): stable only at
     # 100 x water's viscosity; omega^2 +4 % and sigma/R +9 % at R = 30 l0 (nu = 5e-5 there)
-    "paper": {"st_model": "chord", "free_surface": "dirichlet", "gradient": "pmin", "nu": 1.0e-4,
-              "capillary_factor": 1.0},
+    "paper": {"scheme": "paper2004", "nu": 1.0e-4},
 }
 
 

@@ -27,7 +27,7 @@ PARAMETERS = {
 }
 PRESETS = {
     "fine": {"l0": 1.0e-3},
-    "paper": {"l0": 0.69e-3, "free_surface": "dirichlet", "gradient": "pmin"},  # the paper's model
+    "paper": {"l0": 0.69e-3, "scheme": "paper2004"},  # the paper's model
 }
 
 

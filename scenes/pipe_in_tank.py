@@ -66,12 +66,11 @@ NAME = "pipe_in_tank"
 
 # -- Parameters ---------------------------------------------------------------
 PARAMETERS = {
-    # the paper's free surface and gradient (p = 0 on surface particles, p_hat = min): the antisymmetric
-    # sum gradient (the default elsewhere) over-damps the column: it rises to 64 mm, falls to 44 mm and
-    # stays, where this model oscillates 68 -> 31 -> 50 mm as the paper's column does (l0 = 2 mm, 1 s;
-    # benchmarks/free_surface_study.py)
+    # the paper's model (tmps/schemes.py, paper2004): the classic scheme's sum gradient over-damps the
+    # column: it rises to 64 mm, falls to 44 mm and stays, where this model oscillates 68 -> 31 -> 50 mm
+    # as the paper's column does (l0 = 2 mm, 1 s; benchmarks/free_surface_study.py)
     **with_surface_tension(common(t_end=2.0, l0=1.38e-3, snapshot_every=0.01, series_every=1.0e-3,
-                                  free_surface="dirichlet", gradient="pmin")),
+                                  scheme="paper2004")),
     "width": Param(0.100, "m", "tank inner width", (0.02, 2.0)),
     "depth": Param(0.070, "m", "water depth at t = 0 outside the pipe", (0.01, 1.0)),
     "pipe_width": Param(0.010, "m", "pipe inner width w", (0.002, 0.5)),
@@ -102,9 +101,6 @@ PRESETS = {
     "wide_tank": {"width": 0.200},
     "no_tension": {"surface_tension": False},
     "square": {"lattice": "square"},
-    "classic_surface": {"surface_rule": "density"},
-    # the quiet-surface model of the other scenes: a still surface stays still, the column is over-damped
-    "spp_sum": {"free_surface": "spp", "gradient": "sum"},
     # the classroom variants of the geometry issue: an inclined pipe, a flared and a narrowed lower end
     "inclined": {"tilt": 30.0, "width": 0.2, "pipe_x": 0.06},  # a wider tank holds the leaning pipe
     "flared": {"end_width": 0.020},

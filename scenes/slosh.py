@@ -16,10 +16,10 @@ NAME = "slosh"
 
 # -- Parameters
 PARAMETERS = {
-    # the smooth weight 1 - r^2/re^2 in every stage: with the default re/r - 1 the sum gradient
-    # holds the small tilt like a soft solid (four zero crossings, then 0.2-0.8 mm off level);
-    # with it the surface keeps sloshing at 0.39 s (README, method table, gradient_weight)
-    **common(t_end=1.0, l0=2e-3, weight="paper", gradient_weight="paper"),
+    # the smooth scheme (the weight 1 - r^2/re^2 in every stage, tmps/schemes.py): with the classic
+    # re/r - 1 the sum gradient holds the small tilt like a soft solid (four zero crossings, then
+    # 0.2-0.8 mm off level); with it the surface keeps sloshing at 0.39 s
+    **common(t_end=1.0, l0=2e-3, scheme="smooth"),
     "width": Param(0.10, "m", "tank inner width", (0.01, 5.0)),
     "depth": Param(0.04, "m", "mean water depth", (0.005, 5.0)),
     "tilt": Param(0.005, "m", "surface height difference between the walls at t = 0", (0.0, 0.1)),

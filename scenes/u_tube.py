@@ -41,14 +41,12 @@ NAME = "u_tube"
 
 # -- Parameters ---------------------------------------------------------------
 PARAMETERS = {
-    # the momentum-conserving model (spp surface, sum gradient) with the smooth weight 1 - r^2/re^2
-    # (the paper's eq. 1) in every stage: with the project's default weight re/r - 1 in the sum
-    # gradient the column stops after half a swing, 5 mm off level, at l0 = 2 and 1 mm alike (a
-    # yield stress of the order of 0.1 p); with these it swings at 0.999 times the textbook period
-    # at the ci preset and decays like the paper's model (1.85 against 1.87 1/s), and its still
-    # water is quieter than the paper model's (benchmarks/results/free_surface/FINDINGS_slow_flows.md)
-    **common(t_end=1.5, l0=1.0e-3, snapshot_every=0.01, series_every=2.0e-3,
-             free_surface="spp", gradient="sum", weight="paper", gradient_weight="paper"),
+    # the smooth scheme (spp surface, sum gradient, the weight 1 - r^2/re^2 in every stage;
+    # tmps/schemes.py): with the classic re/r - 1 in the sum gradient the column stops after half a
+    # swing, 5 mm off level, at l0 = 2 and 1 mm alike (a yield stress of the order of 0.1 p); with it
+    # the column swings at 0.999 times the textbook period at the ci preset and decays like the
+    # paper's model (1.85 against 1.87 1/s) (benchmarks/results/free_surface/FINDINGS_slow_flows.md)
+    **common(t_end=1.5, l0=1.0e-3, snapshot_every=0.01, series_every=2.0e-3, scheme="smooth"),
     "width": Param(0.012, "m", "channel width w (the left leg and the bottom section)", (0.002, 1.0)),
     "width_right": Param(0.0, "m", "width of the right leg; 0 = width (a U-tube); wider: communicating vessels",
                          (0.0, 1.0)),

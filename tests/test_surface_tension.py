@@ -43,13 +43,14 @@ from tmps.surface_tension import SurfaceTension, csf_force_on_lattice
 L0 = 1.0e-3
 SIGMA, RHO = 72.75e-3, 1000.0
 # the droplet scene's preset "paper": the paper's chord model, which the tests below the csf ones measure
-PAPER = {"st_model": "chord", "free_surface": "dirichlet", "gradient": "pmin", "nu": 1.0e-4, "capillary_factor": 1.0}
+PAPER = {"scheme": "paper2004", "nu": 1.0e-4}
 
 
 # -- helpers --------------------------------------------------------------------
 def st_solver(particles: ParticleSet, **values) -> tuple[Solver, SurfaceTension]:
-    """A Solver (initialised: neighbours, density, surface flags) with the surface-tension stage."""
-    vals = resolve(with_surface_tension(COMMON), {"l0": L0, "g": 0.0, **values})
+    """A Solver (initialised: neighbours, density, surface flags) with the surface-tension stage:
+    the chord force (paper eqs. 8-14) unless ``values`` name another model."""
+    vals = resolve(with_surface_tension(COMMON), {"l0": L0, "g": 0.0, "st_model": "chord", **values})
     lo = particles.pos.min(axis=0) - 5 * L0
     hi = particles.pos.max(axis=0) + 5 * L0
     solver = Solver(make_scene("st-test", vals, particles, Box(lo[0], lo[1], hi[0], hi[1])))

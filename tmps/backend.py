@@ -17,6 +17,11 @@ refuses different ones.
     threads    CPU thread count (``cpu_max_num_threads``); None lets Taichi use
                all cores.  One thread also pins the process to one core
                (``pin_to_one_core``).
+    fast_math  LLVM's fast-math (Taichi's default, on): it may reassociate float
+               sums, vectorised for the host's SIMD width, so each CPU kind rounds
+               a run differently.  Off compiles the sums in program order: a
+               round-off twin of the same run, as another CPU's vector width is
+               (``benchmarks/scheme_targets.py`` runs both).
 """
 
 from __future__ import annotations
@@ -39,6 +44,7 @@ class Backend:
     arch: str
     precision: str
     threads: int | None
+    fast_math: bool = True
 
 
 _current: Backend | None = None
@@ -53,7 +59,7 @@ def resolve_arch(arch: str | None) -> str:
 
 
 def init(arch: str | None = None, precision: str = "f64", threads: int | None = None,
-         profiler: bool = False) -> Backend:
+         profiler: bool = False, fast_math: bool = True) -> Backend:
     """Initialise Taichi once for this process and return the settings in force; ``profiler``
     turns on Taichi's kernel profiler (``benchmarks/kernel_profile.py``)."""
     global _current
@@ -62,10 +68,11 @@ def init(arch: str | None = None, precision: str = "f64", threads: int | None = 
         raise BackendError(f"precision {precision!r} is not one of {', '.join(PRECISIONS)}")
     if threads is not None and not (1 <= int(threads) <= 1024):
         raise BackendError(f"threads = {threads} must be an integer in [1, 1024]")
-    wanted = Backend(arch, precision, None if threads is None else int(threads))
+    wanted = Backend(arch, precision, None if threads is None else int(threads), bool(fast_math))
     if _current is not None:
         if wanted == _current or (wanted.threads is None and wanted.arch == _current.arch
-                                  and wanted.precision == _current.precision):
+                                  and wanted.precision == _current.precision
+                                  and wanted.fast_math == _current.fast_math):
             return _current
         raise BackendError(
             f"Taichi is already initialised as {_current}; {wanted} needs a new process "
@@ -83,6 +90,7 @@ def init(arch: str | None = None, precision: str = "f64", threads: int | None = 
         log_level=ti.WARN,
         random_seed=0,
         kernel_profiler=bool(profiler),
+        fast_math=bool(fast_math),
     )
     if arch == "cpu" and threads is not None:
         kwargs["cpu_max_num_threads"] = int(threads)

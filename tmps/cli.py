@@ -25,6 +25,8 @@ def _add_run(sub) -> None:
     r.add_argument("--l0", type=str, help="particle spacing (m)")
     r.add_argument("--dt", type=str, help="time step (s) or 'auto' (CFL-adaptive)")
     r.add_argument("--preset", help="a named parameter set of the scene")
+    r.add_argument("--scheme", help="the physical model, a named bundle of every physics switch "
+                   "(tmps/schemes.py; 'tmps params SCENE' lists them); the same as --set scheme=NAME")
     r.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="set a scene parameter (repeatable); see 'tmps params SCENE'")
     r.add_argument("--snapshot-every", type=str, help="snapshot interval (s)")
@@ -46,7 +48,8 @@ def _add_run(sub) -> None:
 
 def _overrides(args) -> dict:
     ov = parse_assignments(args.set)
-    for flag, name in (("t_end", "t_end"), ("l0", "l0"), ("dt", "dt"), ("snapshot_every", "snapshot_every")):
+    for flag, name in (("t_end", "t_end"), ("l0", "l0"), ("dt", "dt"), ("snapshot_every", "snapshot_every"),
+                       ("scheme", "scheme")):
         v = getattr(args, flag)
         if v is not None:
             ov[name] = v
@@ -149,9 +152,23 @@ def cmd_params(args) -> int:
     except (SceneScriptError, FileNotFoundError) as e:
         print(f"tmps params: {e}", file=sys.stderr)
         return 2
+    from . import schemes
+
+    spec = mod.PARAMETERS
+    row = lambda name, default, p: print(f"{name:<20} {str(default):<12} {p.unit:<9} {p.accepts()}; {p.doc}")  # noqa: E731
     print(f"{'name':<20} {'default':<12} {'unit':<9} accepts / meaning")
-    for name, p in mod.PARAMETERS.items():
-        print(f"{name:<20} {str(p.default):<12} {p.unit:<9} {p.accepts()}; {p.doc}")
+    for name, p in spec.items():
+        if name not in schemes.SWITCHES:
+            row(name, p.default, p)
+    default = schemes.get(spec["scheme"].default)
+    print(f"\nscheme switches: set by the scheme (default {default.name}; --scheme NAME picks another); "
+          "--set NAME=VALUE overrides one for an experiment, and the manifest records it")
+    for name in schemes.SWITCHES:
+        if name in spec:
+            row(name, default.switches[name], spec[name])
+    print("\nschemes (tmps/schemes.py):")
+    for s in schemes.SCHEMES.values():
+        print(f"  {s.name:<10} {s.summary}")
     for name, preset in getattr(mod, "PRESETS", {}).items():
         print(f"preset {name}: " + ", ".join(f"{k}={v}" for k, v in preset.items()))
     return 0

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, backend
+from . import __version__, backend, schemes
 from .outputs.files import atomic_write_json
 
 
@@ -20,7 +20,7 @@ def write_manifest(path: Path, scene, solver, *, status: str, reason: str, steps
     d = scene.domain
     man = {
         "scene": scene.name, "status": status, "reason": reason,
-        "params": scene.values, "info": scene.info, "predictions": scene.predictions,
+        "scheme": schemes.describe(scene.values), "params": scene.values, "info": scene.info, "predictions": scene.predictions,
         "counts": scene.particles.counts(),
         "domain": [[d.x0, d.y0], [d.x1, d.y1]],
         "versions": {"tmps": __version__, "taichi": ".".join(map(str, ti.__version__)),

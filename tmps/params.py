@@ -17,6 +17,8 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
+from . import schemes
+
 
 class ParameterError(ValueError):
     """A parameter is unknown, of the wrong type or out of range."""
@@ -93,6 +95,9 @@ class Param:
 
 # Parameters every scene has.  Scenes override defaults with ``common(...)``.
 COMMON: dict[str, Param] = {
+    # -- the physical model: a named bundle of every switch below marked "(scheme switch)" (tmps/schemes.py)
+    "scheme": Param(schemes.DEFAULT, "", "the physical model (tmps/schemes.py): " + "; ".join(
+        f"{s.name} = {s.summary}" for s in schemes.SCHEMES.values()), choices=tuple(schemes.SCHEMES)),
     # -- particles and time
     "l0": Param(2.0e-3, "m", "particle diameter = initial spacing", (5.0e-5, 0.1)),
     "lattice": Param("staggered", "", "initial lattice: staggered (triangular, row pitch sqrt(3)/2 l0) or square",
@@ -180,6 +185,9 @@ COMMON: dict[str, Param] = {
     # -- backend
     "precision": Param("f64", "", "particle-state precision (the pressure solve is always f64)",
                        choices=("f64", "f32")),
+    "fast_math": Param(True, "", "compile with LLVM's fast-math (Taichi's default): float sums may be reordered "
+                       "for the CPU's vector width; false compiles them in program order, a round-off twin of the "
+                       "same run (tmps/backend.py)"),
     "threads": Param(1, "", "CPU threads: 1 = one thread pinned to one core (the fastest measured on 2-core "
                      "machines, from 4k to 23k particles; the CG is one serialized kernel anyway), "
                      "0 = Taichi's default, all cores", (0, 1024)),
@@ -214,6 +222,8 @@ SURFACE_TENSION: dict[str, Param] = {
 def with_surface_tension(spec: dict[str, Param], **overrides: Any) -> dict[str, Param]:
     """``spec`` plus the surface-tension parameters (defaults replaced by ``overrides``)."""
     out = dict(spec)
+    for name in overrides:
+        _refuse_switch(name)
     for name, p in SURFACE_TENSION.items():
         if name in overrides:
             p = Param(overrides[name], p.unit, p.doc, p.bounds, p.choices, p.kind)
@@ -222,12 +232,20 @@ def with_surface_tension(spec: dict[str, Param], **overrides: Any) -> dict[str, 
     return out
 
 
+def _refuse_switch(name: str) -> None:
+    """A scene chooses a scheme by name (``scheme=``), never a switch (tmps/schemes.py)."""
+    if name in schemes.SWITCHES:
+        raise KeyError(f"{name} is a scheme switch: a scene chooses a scheme (scheme=NAME, tmps/schemes.py), "
+                       "not a switch")
+
+
 def common(**overrides: Any) -> dict[str, Param]:
     """The common parameters with scene-specific defaults replaced."""
     out = dict(COMMON)
     for name, default in overrides.items():
         if name not in out:
             raise KeyError(f"{name} is not a common parameter")
+        _refuse_switch(name)
         p = out[name]
         out[name] = Param(default, p.unit, p.doc, p.bounds, p.choices, p.kind)
         out[name].coerce(name, default)  # a scene's default must itself be valid
@@ -235,8 +253,17 @@ def common(**overrides: Any) -> dict[str, Param]:
 
 
 def resolve(spec: Mapping[str, Param], *layers: Mapping[str, Any]) -> dict[str, Any]:
-    """Defaults overlaid by each mapping in ``layers`` (preset, --set, flags), checked."""
+    """Defaults, then the scheme's switches (the scheme named by the last layer that names one,
+    else the spec's default scheme), then each mapping in ``layers`` (preset, --set, flags), checked."""
     values = {name: p.default for name, p in spec.items()}
+    if "scheme" in spec:
+        name = values["scheme"]
+        for layer in layers:
+            if "scheme" in layer:
+                name = spec["scheme"].coerce("scheme", layer["scheme"])
+        for switch, value in schemes.get(name).switches.items():
+            if switch in spec:  # surface-tension switches exist only in scenes with surface tension
+                values[switch] = value
     for layer in layers:
         for name, value in layer.items():
             if name not in spec:
@@ -396,8 +423,9 @@ class BackendSettings:
 
     precision: str
     threads: int  # 0 = Taichi's default
+    fast_math: bool = True  # LLVM fast-math (tmps/backend.py)
 
-    FROM = {"precision": "precision", "threads": "threads"}
+    FROM = {"precision": "precision", "threads": "threads", "fast_math": "fast_math"}
 
 
 def _group(cls, values: Mapping[str, Any]):

@@ -81,7 +81,7 @@ class Runner:
 
             live = LiveWindow(scene)  # refuses before ti.init where there is no display
         b = scene.numerics.backend
-        backend.init(arch=arch, precision=b.precision, threads=b.threads or None)
+        backend.init(arch=arch, precision=b.precision, threads=b.threads or None, fast_math=b.fast_math)
         from .stepper import Solver
 
         self.solver = Solver(scene)

@@ -1,0 +1,134 @@
+"""Named schemes: one frozen bundle of every physics switch.
+
+A scheme is the physical model of a run: which weight function, pressure
+gradient, free-surface and wall condition, source term, stabilisers and
+surface-tension model the stages use.  Scenes choose a scheme by name
+(``scheme``, default ``tmps``; a preset may name another); they never set a
+switch.  ``--scheme NAME`` (or ``--set scheme=NAME``, ``tmps.run(...,
+scheme=NAME)``) picks one for a run.  ``--set SWITCH=VALUE`` still overrides a
+single switch, as an experiment: ``tmps params`` lists the switches apart, and
+the manifest records the scheme, every resolved switch and which ones differ
+from the scheme (``describe``).
+
+A scene may still set physical parameters (geometry, nu, sigma, g) and
+numerical ones that are not switches (l0, radii, Courant number, solver
+tolerance).
+
+The schemes (each one's ``doc`` says what it conserves, what it was checked on
+and where it is known to fail; the README's method table has the stage x
+scheme view):
+
+    tmps       the default of every scene.
+    paper2004  Tanaka, Mukai and Taruya (2004) as published: p = 0 on the
+               particles judged at the free surface, the p_hat = min gradient
+               (Koshizuka and Oka 1996), the chord surface tension (eqs. 8-14).
+               Kept so the paper's figures can be reproduced.
+    classic    the project's earlier global default (space potential particles,
+               the momentum-conserving sum gradient, re/r - 1 in every stage,
+               csf surface tension at an eighth of the capillary step): the
+               earlier hydrostatic, dam-break, draining-tank and droplet model.
+    smooth     ``classic`` with the smooth weight 1 - r^2/re^2 in every stage:
+               the earlier U-tube and slosh model.
+
+``classic`` and ``smooth`` reproduce the earlier per-scene models bit for bit
+(``benchmarks/same_outputs.py`` runs its cases under them), so a later change
+can be checked against them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any, Mapping
+
+# Every parameter a scheme sets, in the order ``tmps params`` lists them.  A run's value of each
+# comes from its scheme unless ``--set`` overrides it (an experiment, recorded in the manifest).
+SWITCHES = ("weight", "gradient_weight", "gradient", "free_surface", "wall_pressure", "source", "surface_rule",
+            "collision", "clamp_negative", "freeze_surface", "st_model", "csf_curvature", "capillary_factor")
+
+# the project's earlier global default, the base the other bundles are written against
+_CLASSIC = {
+    "weight": "classic", "gradient_weight": "classic", "gradient": "sum", "free_surface": "spp",
+    "wall_pressure": "solve", "source": "mixed", "surface_rule": "and", "collision": True,
+    "clamp_negative": True, "freeze_surface": False,
+    "st_model": "csf", "csf_curvature": "corrected", "capillary_factor": 0.125,
+}
+
+
+@dataclass(frozen=True)
+class Scheme:
+    """One physical model: a name, every switch's value, and its documentation."""
+
+    name: str
+    summary: str  # one line, for ``tmps params`` and error messages
+    switches: Mapping[str, Any]
+    doc: str = field(default="", repr=False)  # conserves / checked on / known to fail
+
+    def __post_init__(self):
+        missing = [s for s in SWITCHES if s not in self.switches]
+        extra = [s for s in self.switches if s not in SWITCHES]
+        if missing or extra:
+            raise ValueError(f"scheme {self.name!r}: switches missing {missing}, unknown {extra}")
+        object.__setattr__(self, "switches", MappingProxyType(dict(self.switches)))
+
+
+CLASSIC = Scheme(
+    "classic", "spp surface, sum gradient, re/r - 1 everywhere, csf tension (the earlier global default)",
+    _CLASSIC, doc="""
+    Conserves: momentum (the sum gradient's pair forces are equal and opposite); a still
+    tank stays still (u_max 2.6-4.2 mm/s over 5 s at 2 mm, pressure RMS 0.49-0.58 %).
+    Checked on: the still tank, the dam break (front 1.5 % after a 12 ms shift), the
+    draining tank (jet 0.85 of Torricelli), the droplet (Laplace +6.4 % at R = 30 l0).
+    Known to fail: slow flows freeze, since the sum gradient with the singular weight is a
+    pair potential of strength p, a yield stress of about 0.1 p (the U-tube stops 5 mm off
+    level at 2 and 1 mm; the slosh stops after 0.6 s); csf needs dt at 1/8 of the
+    capillary limit (benchmarks/results/free_surface/FINDINGS_slow_flows.md,
+    FINDINGS_csf_drop.md).""")
+
+SMOOTH = Scheme(
+    "smooth", "classic with the smooth weight 1 - r^2/re^2 in every stage (the earlier slow-flow model)",
+    {**_CLASSIC, "weight": "paper", "gradient_weight": "paper"}, doc="""
+    Conserves: momentum, as classic.
+    Checked on: the U-tube (first period +2.1 %, mean period +4.9 %, damping 1.86 1/s at
+    1 mm), the slosh (period 0.399 s, +2.8 % over 3 s).
+    Known to fail: still water convects (u_max 18-20 mm/s over 5 s); the slosh's amplitude
+    decays at 1.0 1/s, twenty times water's own damping in that tank.""")
+
+PAPER2004 = Scheme(
+    "paper2004", "Tanaka, Mukai and Taruya (2004): p = 0 surface, p_hat = min gradient, chord tension",
+    {**_CLASSIC, "free_surface": "dirichlet", "gradient": "pmin", "st_model": "chord", "capillary_factor": 1.0},
+    doc="""
+    The paper's model.  Weights: re/r - 1 (Koshizuka and Oka 1996) in every stage, our
+    reading (the paper's eq. 1 prints 1 - r^2/re^2; the README's method table says why).
+    Conserves: neither momentum nor energy: within re_grad of a p = 0 particle the p_hat
+    gradient's pair forces have no reaction.
+    Checked on: the pipe's column (peaks and period against the paper's Fig. 9), the
+    square drop's rounding at 100 times water's viscosity.
+    Known to fail: heats still water (97 mm/s in the still tank); column pressure noise
+    34.6 Pa at 2 mm; a drop of water at water's viscosity heats up and breaks apart within
+    about 0.05 s; on another CPU's vector width its Laplace-pressure refinement moves by
+    about 2 % (benchmarks/results/free_surface/).""")
+
+# the default: today the classic bundle (the scheme issue's candidates are measured against it in
+# benchmarks/results/scheme/)
+TMPS = Scheme("tmps", "the default of every scene: " + CLASSIC.summary, _CLASSIC, doc=CLASSIC.doc)
+
+SCHEMES: dict[str, Scheme] = {s.name: s for s in (TMPS, PAPER2004, CLASSIC, SMOOTH)}
+DEFAULT = "tmps"
+
+
+def get(name: str) -> Scheme:
+    """The scheme called ``name``; a ValueError names the known ones."""
+    try:
+        return SCHEMES[name]
+    except KeyError:
+        raise ValueError(f"scheme {name!r} is not one of {', '.join(SCHEMES)}") from None
+
+
+def describe(values: Mapping[str, Any]) -> dict[str, Any]:
+    """The manifest's record of a run's model: its scheme, every resolved switch, and the
+    switches a ``--set`` moved away from the scheme (``overridden``: name -> [scheme's, run's])."""
+    scheme = get(values.get("scheme", DEFAULT))
+    resolved = {s: values[s] for s in SWITCHES if s in values}
+    moved = {s: [scheme.switches[s], v] for s, v in resolved.items() if v != scheme.switches[s]}
+    return {"name": scheme.name, "switches": resolved, "overridden": moved}
