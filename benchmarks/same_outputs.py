@@ -30,18 +30,22 @@ from pathlib import Path
 
 import numpy as np
 
-# name: (scene, t_end s, extra arguments); t_end chosen for 150-400 steps
+# name: (scene, t_end s, extra arguments); t_end chosen for 150-400 steps.  Each case names its
+# scheme (tmps/schemes.py), so a later change of the default scheme leaves the baseline as it is;
+# classic, smooth and paper2004 are the per-scene models before the scheme issue, bit for bit
+# (checked against the code before tmps/schemes.py existed, which ran them as scene defaults)
 CASES = {
-    "hydrostatic": ("scenes/hydrostatic.py", "0.1", ["--snapshot-every", "0.02"]),
+    "hydrostatic": ("scenes/hydrostatic.py", "0.1", ["--scheme", "classic", "--snapshot-every", "0.02"]),
     "hydrostatic_square_jacobi": ("scenes/hydrostatic.py", "0.05",
-                                  ["--set", "lattice=square", "--set", "precond=jacobi", "--snapshot-every", "0.01"]),
-    "pipe": ("scenes/pipe_in_tank.py", "0.1", ["--l0", "0.002", "--snapshot-every", "0.02"]),
+                                  ["--scheme", "classic", "--set", "lattice=square", "--set", "precond=jacobi",
+                                   "--snapshot-every", "0.01"]),
+    "pipe": ("scenes/pipe_in_tank.py", "0.1", ["--scheme", "paper2004", "--l0", "0.002", "--snapshot-every", "0.02"]),
     "pipe_density_rule": ("scenes/pipe_in_tank.py", "0.05",
-                          ["--l0", "0.002", "--set", "surface_rule=density", "--set", "collision=false",
-                           "--snapshot-every", "0.01"]),
-    "dam_break": ("scenes/dam_break.py", "0.1", ["--snapshot-every", "0.02"]),
-    "droplet": ("scenes/droplet.py", "0.1", ["--snapshot-every", "0.02"]),
-    "slosh": ("scenes/slosh.py", "0.1", ["--snapshot-every", "0.02"]),
+                          ["--scheme", "paper2004", "--l0", "0.002", "--set", "surface_rule=density",
+                           "--set", "collision=false", "--snapshot-every", "0.01"]),
+    "dam_break": ("scenes/dam_break.py", "0.1", ["--scheme", "classic", "--snapshot-every", "0.02"]),
+    "droplet": ("scenes/droplet.py", "0.1", ["--scheme", "classic", "--snapshot-every", "0.02"]),
+    "slosh": ("scenes/slosh.py", "0.1", ["--scheme", "smooth", "--snapshot-every", "0.02"]),
 }
 
 
