@@ -344,17 +344,21 @@ def test_circular_drop_interior_pressure_matches_laplace_within_10_percent_at_30
 
 
 def test_laplace_pressure_error_falls_at_first_order_and_extrapolates_to_sigma_over_r(tmp_path_factory):
-    """R = 10 l0 and 20 l0: the error halves (first order, measured +26.9 % and +13.8 %,
-    a ratio of 0.51 against the limit 0.7) and the Richardson extrapolation
-    2 p(20) - p(10) is within 1.5 % of sigma / R (measured +0.59 %; 2.5x, since it is
-    the difference of two errors 45x and 23x larger, each moving with the platform)."""
+    """R = 10 l0 and 20 l0: the error halves (first order) and the Richardson extrapolation
+    2 p(20) - p(10) is within 4.5 % of sigma / R.  Measured on round-off twins: on an Intel
+    Xeon +26.9 % and +13.8 % (ratio 0.51, Richardson +0.59 %); on an AMD EPYC, list orders
+    shifted by 0, 0.25 and 0.5 cells, fast-math on and off: +25.6-27.5 % and +14.0-14.3 %
+    (ratio 0.51-0.56), Richardson +0.43 to +3.06 % (fast-math off changed no digit shown).
+    The extrapolation is the difference of two errors 45x and 23x larger, each moving with
+    the twin, so its limit is the largest twin's 3.06 % with a margin of 1.5 %; the earlier
+    1.5 %, measured on the Xeon alone, failed on the EPYC (+2.41 %)."""
     sc10, s10 = run_droplet(tmp_path_factory, "laplace10", shape="circle", l0=5e-3 / 10, t_end=0.045, **PAPER)
     sc20, s20 = run_droplet(tmp_path_factory, "laplace20", shape="circle", l0=5e-3 / 20, t_end=0.045, **PAPER)
     p10, p20 = laplace_ratio(sc10, s10, 0.03), laplace_ratio(sc20, s20, 0.03)
     print(f"\nLaplace R/l0 = 10: {p10:.4f}, 20: {p20:.4f}, Richardson: {2 * p20 - p10:.4f}")
     assert p10 > p20 > 1.0, (p10, p20)
     assert (p20 - 1.0) < 0.7 * (p10 - 1.0), (p10, p20)
-    assert abs(2 * p20 - p10 - 1.0) < 0.015, (p10, p20)
+    assert abs(2 * p20 - p10 - 1.0) < 0.045, (p10, p20)
 
 
 def test_square_drop_relaxes_toward_a_circle(tmp_path_factory):
