@@ -156,8 +156,35 @@ COMMON: dict[str, Param] = {
                            "take their pressure from the fluid (Adami et al. 2012; needs free_surface = spp)",
                            choices=("solve", "neumann")),
     "gradient": Param("sum", "", "pressure gradient pair term: pmin = p_j - p_hat_i (Koshizuka and Oka 1996, "
-                      "the paper's eq. 4); sum = p_i + p_j (antisymmetric: conserves momentum)",
-                      choices=("pmin", "sum")),
+                      "the paper's eq. 4); sum = p_i + p_j (antisymmetric: conserves momentum); corrected = "
+                      "C_i (p_j - p_i) with the correction matrix C_i (Khayyer and Gotoh 2011: exact on a linear "
+                      "field, no pair potential; kernels/correction.py)",
+                      choices=("pmin", "sum", "corrected")),
+    "gradient_dummies": Param("exclude", "", "gradient = corrected: dummies left out of both sums (exclude) or in "
+                              "the matrix with p_j = p_i (mirror)", choices=("exclude", "mirror")),
+    "gradient_lambda_min": Param(0.25, "", "gradient = corrected: eigenvalues of the normalised moment matrix "
+                                 "below this are raised to it before the inverse (1 in the bulk, about 0.5 at a "
+                                 "flat free surface)", (0.01, 1.0)),
+    "gradient_centre": Param("particle", "", "gradient = corrected: the differences are taken from p_i at x_i "
+                             "(particle), from p_hat_i = min(p_i, p_j) (min: Khayyer and Gotoh 2011's corrected "
+                             "Koshizuka form) or from the neighbours' weighted mean (mean: the slope of their "
+                             "weighted least-squares plane; p_i itself does not enter)",
+                             choices=("particle", "min", "mean")),
+    "gradient_lambda_sum": Param(0.0, "", "gradient = corrected: a particle whose normalised moment matrix has "
+                                 "its smaller eigenvalue below this takes the sum form (0 = never)", (0.0, 1.0)),
+    # -- particle shifting (kernels/shifting.py; delta+-SPH, Sun et al. 2017)
+    "shifting": Param(0.0, "", "particle shifting coefficient C (0 = off): dr_i = -C re_s^2 sum_j [1 + R (W_ij / "
+                      "W(l0))^n] grad W_ij V_j each step, Wendland C2 kernel of support shift_radius",
+                      (0.0, 10.0)),
+    "shift_radius": Param(3.0, "l0", "shifting: support of its Wendland C2 kernel", (1.5, 6.0)),
+    "shift_r": Param(0.2, "", "shifting: R of the anti-clustering term", (0.0, 2.0)),
+    "shift_n": Param(4, "", "shifting: exponent n of the anti-clustering term", (1, 8)),
+    "shift_cap": Param(0.1, "l0", "shifting: largest shift of one step", (0.0, 1.0)),
+    "shift_surface": Param(0.4, "", "shifting: no shift where the smallest eigenvalue of the normalised moment "
+                           "matrix is below this (free surface)", (0.0, 1.0)),
+    "shift_tangential": Param(0.75, "", "shifting: tangential shift only (normal projected out) where that "
+                              "eigenvalue is below this", (0.0, 2.0)),
+    "shift_velocity": Param(False, "", "shifting: also correct the velocity, u_i += (dr_i . grad) u_i"),
     "collision": Param(True, "", "collision model for particles closer than collision_distance "
                        "(Lee et al. 2011; textbook MPS)"),
     "collision_distance": Param(0.5, "l0", "collision model distance", (0.0, 1.0)),
@@ -358,12 +385,40 @@ class PressureEquation:
     compressibility: float  # 1/Pa
     clamp_negative: bool
     free_surface: str  # dirichlet or spp
-    gradient: str  # pmin or sum
+    gradient: str  # pmin, sum or corrected
     wall_pressure: str = "solve"  # solve or neumann
+    gradient_dummies: str = "exclude"  # corrected gradient: exclude or mirror
+    gradient_lambda_min: float = 0.25  # corrected gradient: eigenvalue clip of the moment matrix
+    gradient_centre: str = "particle"  # corrected gradient: particle or mean
+    gradient_lambda_sum: float = 0.0  # corrected gradient: below this eigenvalue the sum form
 
     FROM = {"source": "source", "mixed_gamma": "mixed_gamma", "relax": "relax",
             "compressibility": "compressibility", "clamp_negative": "clamp_negative",
-            "free_surface": "free_surface", "gradient": "gradient", "wall_pressure": "wall_pressure"}
+            "free_surface": "free_surface", "gradient": "gradient", "wall_pressure": "wall_pressure",
+            "gradient_dummies": "gradient_dummies", "gradient_lambda_min": "gradient_lambda_min",
+            "gradient_centre": "gradient_centre", "gradient_lambda_sum": "gradient_lambda_sum"}
+
+
+@dataclass(frozen=True)
+class Shifting:
+    """Particle shifting after the correction (``kernels/shifting.py``); radii and lengths in l0."""
+
+    coefficient: float  # 0 = off
+    radius: float  # l0
+    r: float
+    n: int
+    cap: float  # l0
+    surface: float  # eigenvalue below which no shift
+    tangential: float  # eigenvalue below which tangential only
+    velocity: bool
+
+    FROM = {"coefficient": "shifting", "radius": "shift_radius", "r": "shift_r", "n": "shift_n",
+            "cap": "shift_cap", "surface": "shift_surface", "tangential": "shift_tangential",
+            "velocity": "shift_velocity"}
+
+    @property
+    def enabled(self) -> bool:
+        return self.coefficient > 0.0
 
 
 @dataclass(frozen=True)
@@ -445,6 +500,7 @@ class Numerics:
     outputs: OutputCadence
     backend: BackendSettings
     tension: Tension
+    shifting: Shifting
 
     @property
     def l0(self) -> float:
@@ -455,12 +511,19 @@ class Numerics:
     def re_max(self) -> float:
         """Largest interaction radius, in l0: sizes the wall layers and the neighbour list."""
         r = self.radii
-        return max(r.re_pnd, r.re_grad, r.re_lap, r.re_visc, self.surface.quad_outer)
+        return max(r.re_pnd, r.re_grad, r.re_lap, r.re_visc, self.surface.quad_outer,
+                   self.shifting.radius if self.shifting.enabled else 0.0)
 
 
 GROUPS = {"radii": Radii, "surface": SurfaceRule, "pressure": PressureEquation, "solver": LinearSolver,
           "collision": Collision, "time": TimeStep, "outputs": OutputCadence, "backend": BackendSettings,
-          "tension": Tension}
+          "tension": Tension, "shifting": Shifting}
+
+
+# common parameters added after some callers built their flat mappings: their defaults fill a mapping
+# that lacks them
+NEWER_COMMON = ("gradient_dummies", "gradient_lambda_min", "gradient_centre", "gradient_lambda_sum", "shifting", "shift_radius", "shift_r", "shift_n",
+                "shift_cap", "shift_surface", "shift_tangential", "shift_velocity")
 
 
 def physics_from(values: Mapping[str, Any], sigma: float = 0.0) -> Physics:
@@ -469,5 +532,6 @@ def physics_from(values: Mapping[str, Any], sigma: float = 0.0) -> Physics:
 
 def numerics_from(values: Mapping[str, Any], re_st: float = 0.0) -> Numerics:
     """The groups from resolved flat values; ``re_st`` (l0) is 0 without surface tension."""
-    values = {**{name: p.default for name, p in SURFACE_TENSION.items()}, **values, "re_st": re_st}
+    values = {**{name: p.default for name, p in SURFACE_TENSION.items()},
+              **{name: COMMON[name].default for name in NEWER_COMMON}, **values, "re_st": re_st}
     return Numerics(**{name: _group(cls, values) for name, cls in GROUPS.items()})

@@ -14,6 +14,7 @@
     4  free surface      density / quadrant rule                    (III.4)
     5  pressure          source, assembly, Dirichlet set, PCG solve (eq. 7)
     6  correction        pressure gradient -> u^{n+1}, x^{n+1}      (eq. 4)
+    6a shifting          particle shifting of x^{n+1} (``shifting`` > 0; kernels/shifting.py)
     7  budget, boundary, the energy budget (work of pressure and surface
        health            tension, flag flips); fluid that left the domain is
                          deactivated; the health figures of ``StepStats``
@@ -31,7 +32,7 @@ import numpy as np
 import taichi as ti
 
 from .constants import Constants
-from .kernels import collision, correction, density, diagnostics, explicit, neighbours, surface
+from .kernels import collision, correction, density, diagnostics, explicit, neighbours, shifting, surface
 from .kernels.weight import WEIGHTS
 from .particles import ParticleState
 from .pressure_system import PressureSystem, SolveInfo
@@ -115,6 +116,20 @@ class Solver:
         h = 0.5 * self.num.l0
         self._inside_lo, self._inside_hi = ti.math.vec2(d.x0 - h, d.y0 - h), ti.math.vec2(d.x1 + h, d.y1 + h)
         self._gravity = ti.math.vec2(*self.phys.gravity)  # m/s^2
+        self.shift = None  # stage 6a's fields and constants, only where shifting is on
+        sh = self.num.shifting
+        if sh.enabled:
+            from . import backend
+            from .geometry import cell_area
+
+            l0 = self.num.l0
+            re_s = sh.radius * l0
+            area = cell_area(self.num.radii.lattice, l0)
+            self.shift = dict(
+                re=re_s, area=area, w_l0=float(shifting.wendland(np.array([l0]), re_s)[0]),
+                a0=shifting.lattice_moment(self.num.radii.lattice, l0, re_s, area),
+                dr=ti.Vector.field(2, backend.real(), self.state.count),
+                du=ti.Vector.field(2, backend.real(), self.state.count))
 
     # -- stages -----------------------------------------------------------
     def refresh_neighbours(self, dt: float) -> None:
@@ -171,9 +186,26 @@ class Solver:
         w / r^2 from the pressure system's pair cache where it holds the gradient's weight."""
         s, nl, c, ps = self.state, self.nl, self.const, self.pressure
         cached = ps.keeps_pairs and self.wk_grad == self.wk
-        correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, c.r_grad, self.wk_grad, self.gradient,
-                                     c.gradient_coefficient(dt), s.dvel, cached, ps.pair_f)
+        pe = self.num.pressure
+        if pe.gradient == "corrected":
+            correction.corrected_pressure_gradient(
+                s.pos, s.p, s.kind, nl.start, nl.nbr, c.r_grad, self.wk_grad, c.gradient_coefficient(dt),
+                c.gradient_coefficient(dt) * c.rho / dt, pe.gradient_lambda_min,
+                correction.GRADIENT_DUMMIES[pe.gradient_dummies], correction.GRADIENT_CENTRES[pe.gradient_centre],
+                pe.gradient_lambda_sum, s.dvel, cached, ps.pair_f)
+        else:
+            correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, c.r_grad, self.wk_grad,
+                                         self.gradient, c.gradient_coefficient(dt), s.dvel, cached, ps.pair_f)
         correction.apply_velocity_change(s.pos, s.vel, s.kind, s.dvel, dt)
+
+    def shift_particles(self) -> None:
+        """Stage 6a: x^{n+1} += dr (and u^{n+1} += (grad u) dr with ``shift_velocity``), the particle
+        shifting of ``kernels/shifting.py``."""
+        s, nl, sh, k = self.state, self.nl, self.num.shifting, self.shift
+        shifting.shift_compute(s.pos, s.vel, s.kind, nl.start, nl.nbr, k["re"], k["area"], k["w_l0"], sh.r, sh.n,
+                               sh.coefficient * k["re"] ** 2, sh.cap * self.num.l0, sh.surface, sh.tangential,
+                               k["a0"], sh.velocity, k["dr"], k["du"])
+        shifting.shift_apply(s.pos, s.vel, s.kind, k["dr"], k["du"])
 
     def boundary_and_health(self, dt: float, solve: SolveInfo) -> StepStats:
         """Stage 7, one launch and one host read (``diagnostics.step_end``): add this step's
@@ -245,6 +277,9 @@ class Solver:
             solve = self.solve_pressure()
         with T("correction"):  # 6 pressure gradient -> u^{n+1}, x^{n+1}
             self.correct(dt)
+        if self.shift is not None:
+            with T("correction"):  # 6a particle shifting (timed with the correction)
+                self.shift_particles()
         with T("boundary"):  # 7 energy budget, deactivation, health figures
             self.last = self.boundary_and_health(dt, solve)
         return self.last

@@ -22,7 +22,47 @@ the ``gradient`` parameter:
           of 2 p_i toward every wall (measured: the dam break blows up at the
           far-wall impact).
 
-Both forms take w_ij / r_ij^2 from ``weight.w_over_r2`` (one division).
+    corrected  the consistent gradient with the correction matrix (Khayyer and
+          Gotoh 2011, Appl. Ocean Res. 33, 313; Duan et al. 2018, Int. J. Numer.
+          Meth. Engng 115, 1287):
+              <grad p>_i = C_i (d/n0) sum_j (p_j - p_i) x_ij w_ij / r_ij^2,
+              C_i = [ (d/n0) sum_j w_ij x_ij x_ij^T / r_ij^2 ]^-1,
+          both sums over the same neighbours, so a linear field's gradient is
+          exact on any stencil that spans the plane (a wall's edge, the free
+          surface): at uniform p it is 0, so there is no pair potential and no
+          yield stress (the sum form's 2 p_i sum x_ij w / r^2), and it is not
+          momentum-conserving by itself (particle order needs a regulariser:
+          ``kernels/shifting.py``).  In the bulk of a perfect lattice
+          A_i = (d/n0) sum w x x^T / r^2 is the identity, so there C_i = I and
+          the form is the matrix-free (p_j - p_i) gradient.
+          Dummies (``gradient_dummies``): exclude = left out of both sums (they
+          have no pressure; the correction completes the truncated stencil);
+          mirror = in the matrix with p_j = p_i (zero normal gradient, as the
+          sum form; the gradient next to the dummies is then under-corrected).
+          Pressure-wall particles count with their solved pressure
+          (``wall_pressure = solve``) or the one they take from the fluid
+          (``neumann``).  Ill-conditioned A_i (free surface, splashes, few
+          neighbours): the eigenvalues of A_i below lambda_c
+          (``gradient_lambda_min``; A_i's are about 0.5 at a flat surface, 0 for
+          a particle with one neighbour) are raised to lambda_c before the
+          inverse, so |C_i| <= 1/lambda_c and C_i is continuous in the positions
+          (lambda_c = 1 leaves the bulk and a half-space surface uncorrected).
+          The centre of the differences (``gradient_centre``): particle =
+          p_j - p_i (above); min = p_j - p_hat_i, p_hat_i = min(p_i, p_j) over
+          the same neighbours (Khayyer and Gotoh 2011 correct Koshizuka's
+          form: every pair term repulsive, a pair potential of the strength of
+          the local pressure variation, not of p); mean = p_j - p_bar_i about
+          x_bar_i, the weighted means of the neighbours (the slope of their
+          weighted least-squares plane; p_i does not enter).  A particle whose
+          smaller eigenvalue of A_i is below ``gradient_lambda_sum`` takes the
+          sum form instead (0 = never).
+          Measured (benchmarks/results/scheme/FINDINGS_candidates.md): with
+          the particle and mean centres a particle with excess pressure is
+          drawn toward its denser side (the p_j - p_i form is anti-diffusive,
+          Khayyer and Gotoh's tensile instability) and the still tank blows up
+          at the walls and the wall-surface corners within 0.05-0.3 s.
+
+All forms take w_ij / r_ij^2 from ``weight.w_over_r2`` (one division).
 Then for fluid particles u' = -(dt / rho) <grad p>_i, u = u* + u', x = x* + dt u'.
 """
 
@@ -33,7 +73,9 @@ from .weight import w_over_r2
 from ..kinds import DUMMY, FLUID
 from .launch import kernel
 
-GRADIENTS = {"pmin": 0, "sum": 1}
+GRADIENTS = {"pmin": 0, "sum": 1, "corrected": 2}
+GRADIENT_DUMMIES = {"exclude": 0, "mirror": 1}
+GRADIENT_CENTRES = {"particle": 0, "mean": 1, "min": 2}
 
 
 @ti.func
@@ -84,6 +126,79 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
                         p_j = p[i] if kind[j] == DUMMY else p[j]  # a dummy mirrors p_i
                         g += (p[i] + p_j) * x_ij * pair_factor(r2, re, wk, cached, pair_f, k)
             du = -c_grad * g
+        dvel[i] = du
+
+
+@ti.func
+def clipped_inverse(a, lam_min):
+    """Inverse of the symmetric 2x2 matrix a with its eigenvalues raised to at least lam_min
+    (closed-form eigen decomposition); returns (inverse, the smaller eigenvalue before the clip)."""
+    tr = 0.5 * (a[0, 0] + a[1, 1])
+    dd = 0.5 * (a[0, 0] - a[1, 1])
+    rad = ti.sqrt(dd * dd + a[0, 1] * a[0, 1])
+    l1 = tr + rad  # larger
+    l2 = tr - rad  # smaller
+    # unit eigenvector of l1: (cos t, sin t), 2t = atan2(2 a01, a00 - a11)
+    th = 0.5 * ti.atan2(a[0, 1], dd)
+    c, s = ti.cos(th), ti.sin(th)
+    i1 = 1.0 / ti.max(l1, lam_min)
+    i2 = 1.0 / ti.max(l2, lam_min)
+    inv = ti.Matrix([[i1 * c * c + i2 * s * s, (i1 - i2) * c * s], [(i1 - i2) * c * s, i1 * s * s + i2 * c * c]])
+    return inv, l2
+
+
+@kernel
+def corrected_pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(), start: ti.template(),
+                                nbr: ti.template(), re: float, wk: ti.template(), c_grad: float, c_moment: float,
+                                lam_min: float, dummies: ti.template(), centre: ti.template(), lam_sum: float,
+                                dvel: ti.template(), cached: ti.template(), pair_f: ti.template()):
+    """dvel_i = -c_grad C_i sum_j (p_j - p_c) (x_ij - x_c) w_ij / r_ij^2 with C_i the clipped inverse of
+    A_i = c_moment sum_j w_ij (x_ij - x_c)(x_ij - x_c)^T / r_ij^2 (module docstring, ``corrected``);
+    c_grad = (dt/rho) d/n0, c_moment = d/n0; dummies = GRADIENT_DUMMIES[name]; centre =
+    GRADIENT_CENTRES[name]: (p_c, x_c) = (p_i, 0), (p_hat_i, 0) with p_hat_i the min of p_i and the p_j
+    (Khayyer and Gotoh 2011's corrected Koshizuka gradient), or the weighted means of the neighbours (the
+    slope of their weighted least-squares plane).  Where A_i's smaller eigenvalue is below lam_sum the particle
+    takes the sum form instead.  One walk gathers the sums."""
+    for i in pos:
+        du = ti.Vector([0.0, 0.0])
+        if kind[i] == FLUID:
+            s0 = 0.0
+            s1 = ti.Vector([0.0, 0.0])
+            p0 = 0.0
+            p1 = ti.Vector([0.0, 0.0])
+            g_sum = ti.Vector([0.0, 0.0])
+            p_min = p[i]
+            a = ti.Matrix([[0.0, 0.0], [0.0, 0.0]])
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                x_ij = pos[j] - pos[i]
+                r2 = x_ij.dot(x_ij)
+                dummy = kind[j] == DUMMY
+                valid = (r2 > 0.0) & (r2 < re * re)
+                if ti.static(dummies == GRADIENT_DUMMIES["exclude"]):
+                    valid = valid & (kind[j] != DUMMY)
+                f = ti.select(valid, pair_factor(r2, re, wk, cached, pair_f, k), 0.0)
+                p_j = ti.select(dummy, p[i], p[j])
+                p_min = ti.select(valid, ti.min(p_min, p_j), p_min)
+                s0 += f
+                s1 += f * x_ij
+                p0 += f * p_j
+                p1 += f * p_j * x_ij
+                a += f * x_ij.outer_product(x_ij)
+                g_sum += (p[i] + ti.select(dummy, p[i], p[j])) * f * x_ij
+            g = ti.Vector([0.0, 0.0])
+            if ti.static(centre == GRADIENT_CENTRES["particle"]):
+                g = p1 - p[i] * s1
+            elif ti.static(centre == GRADIENT_CENTRES["min"]):
+                g = p1 - p_min * s1
+            else:
+                if s0 > 0.0:
+                    g = p1 - (p0 / s0) * s1
+                    a -= s1.outer_product(s1) / s0
+            inv, lam = clipped_inverse(c_moment * a, lam_min)
+            du = -c_grad * (inv @ g)
+            if lam < lam_sum:
+                du = -c_grad * g_sum
         dvel[i] = du
 
 
