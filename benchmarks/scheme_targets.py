@@ -3,6 +3,10 @@ figure with its spread over the twins, each target judged on every twin.
 
     python benchmarks/scheme_targets.py OUT [--scheme tmps] [--cases still_2mm,slosh,...]
                                             [--twins shift0,shift0.5,shift0.25,nofastmath] [--jobs 2] [--force]
+                                            [--set NAME=VALUE ... --label NAME]
+
+``--set`` adds a switch or parameter to every run (a candidate scheme, judged before it is named;
+its runs go to OUT/<label>/ instead of OUT/<scheme>/).
 
 Twins: ``shiftS`` runs the scene with the neighbour grid moved by S cells (every sum over a
 row of the list in another order; benchmarks/list_order_twins.py), ``nofastmath`` compiles it
@@ -23,7 +27,11 @@ Cases (the issue's rows; l0 and duration as the issue gives them):
                            crossings) within 2 % of 2 pi sqrt(L / 2g); damping (a fit to every
                            extremum) <= 1.0 1/s at 1 mm
     slosh                  scenes/slosh.py, 2 mm, 3 s: >= 12 zero crossings of level_left about
-                           its mean; period within 1 % of linear theory; decay <= 0.25 1/s
+                           its mean; period within 1 % of linear theory; decay <= 0.25 1/s (both
+                           from a damped cosine fitted to the whole run: late swings of a tenth
+                           of a millimetre add crossings of the surface's particle noise, which
+                           shorten the crossings' mean period; that and the extrema's decay are
+                           reported beside it)
     pipe_2, pipe_1.38,     the pipe in the tank, 2 s at l0 = 2, 1.38, 1.0, 0.69 mm: first peak,
     pipe_1.0, pipe_0.69    second maximum and first period reported (their change from 1.0 to
                            0.69 mm < 1.5 % is judged in the table's last lines), column pressure
@@ -123,9 +131,28 @@ def u_tube_figures(run: Path) -> dict:
     return oscillation(s["t"], s["level_difference"], man["predictions"]["u_tube_period_s"])
 
 
+def damped_cosine(t, d, predicted_period: float) -> dict:
+    """Period and decay rate of a damped cosine A exp(-g t) cos(w t + ph) + C fitted to d(t): robust
+    where late, small swings add crossings of the surface's particle noise."""
+    from scipy.optimize import curve_fit
+
+    def f(t, A, g, w, ph, C):
+        return A * np.exp(-g * t) * np.cos(w * t + ph) + C
+
+    t, d = np.asarray(t, float), np.asarray(d, float)
+    ok = np.isfinite(d)
+    try:
+        (A, g, w, ph, C), _ = curve_fit(f, t[ok], d[ok], p0=[np.nanmax(np.abs(d)), 1.0, 2 * np.pi / predicted_period,
+                                                               0.0, np.nanmean(d)], maxfev=20000)
+    except RuntimeError:
+        return {"fit_period_error_pct": float("nan"), "fit_decay_1_s": float("nan")}
+    return {"fit_period_error_pct": 100 * (2 * np.pi / abs(w) / predicted_period - 1), "fit_decay_1_s": float(g)}
+
+
 def slosh_figures(run: Path) -> dict:
     s, man = _series_manifest(run)
-    return oscillation(s["t"], s["level_left"], man["predictions"]["slosh_period_s"])
+    T = man["predictions"]["slosh_period_s"]
+    return {**oscillation(s["t"], s["level_left"], T), **damped_cosine(s["t"], s["level_left"], T)}
 
 
 def pipe_convergence_figures(run: Path) -> dict:
@@ -134,11 +161,13 @@ def pipe_convergence_figures(run: Path) -> dict:
     s, man = _series_manifest(run)
     t, L = s["t"], s["column_length"]
     out = pipe_figures(run)
-    # maxima of a lightly smoothed curve (5 ms box), so a ripple of one particle is no maximum
-    k = max(1, int(round(0.005 / max(np.median(np.diff(t)), 1e-9))))
+    # maxima of the curve smoothed over 10 ms that are the largest within 0.1 s either side and
+    # stand 2 mm above the lowest point of the next 0.25 s: swings, not a ripple of one particle
+    step = max(np.median(np.diff(t)), 1e-9)
+    k, win, ahead = max(1, int(round(0.01 / step))), max(1, int(round(0.1 / step))), max(1, int(round(0.25 / step)))
     Ls = np.convolve(L, np.ones(k) / k, mode="same")
-    i = np.nonzero((Ls[1:-1] > Ls[:-2]) & (Ls[1:-1] >= Ls[2:]))[0] + 1
-    big = [j for j in i if Ls[j] - np.min(Ls[j:j + max(1, int(0.1 / max(np.median(np.diff(t)), 1e-9)))]) > 2e-3]
+    big = [j for j in range(1, len(Ls) - 1) if Ls[j] == Ls[max(0, j - win):j + win + 1].max()
+           and Ls[j] - Ls[j:j + ahead].min() > 2e-3]
     out["second_max_mm"] = 1000 * float(L[big[1]]) if len(big) > 1 else float("nan")
     out["first_period_s"] = float(t[big[1]] - t[big[0]]) if len(big) > 1 else float("nan")
     out["rebounds"] = max(0, len(big) - 1)
@@ -205,11 +234,14 @@ def _abs_lt(x):
 # case: (figures, {figure: (target text, predicate)}); a figure without a target is reported only
 JUDGED = {
     "still": (tank_figures, {"u_max_after_0.2s": ("< 4 mm/s", _lt(4e-3)), "p_rms_pct": ("< 0.6 %", _lt(0.6)),
-                             "lost": ("0", lambda v: v == 0), "ke_5s": ("<= KE(0.25 s)", None)}),
+                             "lost": ("0", lambda v: v == 0), "ke_end": ("<= KE(0.25 s)", None)}),
     "u_tube": (u_tube_figures, {"crossings": (">= 4", _ge(4)), "period_error_pct": ("within 2 %", _abs_lt(2.0)),
                                 "decay_1_s": ("<= 1.0 1/s (1 mm)", None)}),
-    "slosh": (slosh_figures, {"crossings": (">= 12", _ge(12)), "period_error_pct": ("within 1 %", _abs_lt(1.0)),
-                              "decay_1_s": ("<= 0.25 1/s", _le(0.25))}),
+    "slosh": (slosh_figures, {"crossings": (">= 12", _ge(12)),
+                              "fit_period_error_pct": ("within 1 % (damped-cosine fit)", _abs_lt(1.0)),
+                              "fit_decay_1_s": ("<= 0.25 1/s (damped-cosine fit)", _le(0.25)),
+                              "period_error_pct": ("reported (mean of the crossings)", None),
+                              "decay_1_s": ("reported (fit to the extrema)", None)}),
     "pipe": (pipe_convergence_figures, {"rebounds": (">= 2", _ge(2)), "peak_mm": ("reported", None),
                                         "second_max_mm": ("reported", None), "first_period_s": ("reported", None),
                                         "column_p_noise_pa": ("< 15 Pa at 2 mm", None)}),
@@ -236,7 +268,7 @@ def case_targets(case: str) -> dict:
     fig, tg = JUDGED[kind_of(case)]
     tg = dict(tg)
     if kind_of(case) == "still":
-        tg["ke_5s"] = ("<= KE(0.25 s)", None)  # judged against the same twin's ke_0.25s in judge()
+        tg["ke_end"] = ("<= KE(0.25 s)", None)  # judged against the same twin's ke_0.25s in judge()
     if case == "u_tube_1mm":
         tg["decay_1_s"] = ("<= 1.0 1/s", _le(1.0))
     if case == "pipe_2":
@@ -244,12 +276,13 @@ def case_targets(case: str) -> dict:
     return tg
 
 
-def run_twin(out: Path, scheme: str, case: str, twin: str, force: bool, cores) -> Path:
+def run_twin(out: Path, scheme: str, case: str, twin: str, force: bool, cores, label: str = "",
+             sets: tuple = ()) -> Path:
     from tmps.bench import run_on_a_core
 
     scene, args = CASES[case]
     shift, fast = TWINS[twin]
-    run = out / scheme / case / twin
+    run = out / (label or scheme) / case / twin
     man = run / "manifest.json"
     if not force and man.is_file():
         try:
@@ -259,7 +292,7 @@ def run_twin(out: Path, scheme: str, case: str, twin: str, force: bool, cores) -
             pass
     cmd = [sys.executable, "-c", CHILD, str(shift), "run", str(ROOT / "scenes" / scene), "--no-render",
            "--checkpoint-every", "0", "--quiet", "--force", "--out", str(run), "--scheme", scheme,
-           "--set", f"fast_math={str(fast).lower()}", *args]
+           "--set", f"fast_math={str(fast).lower()}", *args, *[x for s in sets for x in ("--set", s)]]
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     rc = run_on_a_core(cmd, cores, env=env).returncode
     if rc not in (0, 1):
@@ -272,7 +305,7 @@ def judge(case: str, figs: dict) -> dict:
     out = {}
     for name, (_, pred) in case_targets(case).items():
         v = figs.get(name)
-        if case.startswith("still") and name == "ke_5s":
+        if case.startswith("still") and name == "ke_end":
             out[name] = None if v is None else bool(v <= figs.get("ke_0.25s", float("inf")))
         elif pred is None or v is None or (isinstance(v, float) and not np.isfinite(v)):
             out[name] = None if pred is None else False
@@ -281,7 +314,7 @@ def judge(case: str, figs: dict) -> dict:
     return out
 
 
-def table(out: Path, scheme: str) -> tuple[str, dict, bool]:
+def table(out: Path, scheme: str, described: str = "") -> tuple[str, dict, bool]:
     """The markdown table from every finished run under OUT/<scheme>, and whether every judged
     target held on every twin."""
     rows, record, ok = [], {}, True
@@ -321,8 +354,8 @@ def table(out: Path, scheme: str) -> tuple[str, dict, bool]:
                 ok &= change < 1.5
                 conv.append(f"| pipe 1.0 -> 0.69 mm | {name} change | {change:.2f} % (twin means) | < 1.5 % | "
                             f"{'yes' if change < 1.5 else '**no**'} | {len(a)}+{len(b)} |")
-    head = (f"# Targets of the scheme issue: scheme `{scheme}`\n\n"
-            "`python benchmarks/scheme_targets.py OUT --scheme " + scheme + "`; each figure's range over the "
+    head = (f"# Targets of the scheme issue: `{described or scheme}`\n\n"
+            "`python benchmarks/scheme_targets.py OUT --scheme " + (described or scheme) + "`; each figure's range over the "
             "twins run (shift0, shift0.5, shift0.25: list orders; nofastmath: fast-math off).\n\n"
             "| case | figure | over the twins | target | met on every twin | twins |\n|---|---|---|---|---|---|\n")
     return head + "\n".join(rows + conv) + "\n", record, ok
@@ -337,11 +370,17 @@ def main(argv=None) -> int:
     p.add_argument("--jobs", type=int, default=1)
     p.add_argument("--force", action="store_true", help="re-run finished twins already in OUT")
     p.add_argument("--table-only", action="store_true", help="write the table from OUT's runs, run nothing")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="a switch or parameter for every run (a candidate); needs --label")
+    p.add_argument("--label", default="", help="the folder and the table's name for a --set candidate")
     a = p.parse_args(argv)
     from tmps import schemes
 
     cases, twins = a.cases.split(","), a.twins.split(",")
     bad = [c for c in cases if c not in CASES] + [t for t in twins if t not in TWINS]
+    if a.set and not a.label:
+        print("scheme_targets: --set needs --label NAME (the candidate's folder under OUT)", file=sys.stderr)
+        return 2
     if bad or a.scheme not in schemes.SCHEMES or a.jobs < 1:
         print(f"scheme_targets: unknown {', '.join(bad) or 'scheme ' + a.scheme}; cases: {', '.join(CASES)}; "
               f"twins: {', '.join(TWINS)}; schemes: {', '.join(schemes.SCHEMES)}; --jobs at least 1", file=sys.stderr)
@@ -352,11 +391,12 @@ def main(argv=None) -> int:
         cores = core_queue(a.jobs) if a.jobs > 1 else None
         jobs = [(c, t) for c in cases for t in twins]
         with ThreadPoolExecutor(a.jobs) as pool:
-            list(pool.map(lambda ct: run_twin(a.out, a.scheme, ct[0], ct[1], a.force, cores), jobs))
-    text, record, ok = table(a.out, a.scheme)
-    (a.out / a.scheme).mkdir(parents=True, exist_ok=True)
-    (a.out / a.scheme / "targets.md").write_text(text)
-    (a.out / a.scheme / "targets.json").write_text(json.dumps(record, indent=1, default=float))
+            list(pool.map(lambda ct: run_twin(a.out, a.scheme, ct[0], ct[1], a.force, cores, a.label, a.set), jobs))
+    name = a.label or a.scheme
+    text, record, ok = table(a.out, name, a.scheme + "".join(f" --set {s}" for s in a.set))
+    (a.out / name).mkdir(parents=True, exist_ok=True)
+    (a.out / name / "targets.md").write_text(text)
+    (a.out / name / "targets.json").write_text(json.dumps(record, indent=1, default=float))
     print(text)
     return 0 if ok else 1
 

@@ -135,3 +135,36 @@ def test_neumann_walls_carry_the_whole_weight_in_the_first_step(scenes_dir):
     condition at the walls it carries it (measured -0.003, a slight rise; FINDINGS_slow_flows.md).
     Limit 0.05: the band means at every depth and distance from the walls stay below 0.015."""
     assert abs(first_step_sinking(scenes_dir, wall_pressure="neumann")) < 0.05
+
+
+def test_neumann_wall_normals_point_from_each_wall_face_into_the_fluid(scenes_dir):
+    """wall_normal = wall (the tmps scheme's): each wall particle's own normal, away from its solid
+    neighbours.  In the draining tank's outlet slot (a channel in the side wall) the lips' face
+    particles point into the slot, the lower lip up and the upper lip down, where a fluid
+    particle's single normal toward all its wall neighbours is the difference of two near-equal
+    sums; the floor's face points up.  The floor's middle is mirror-symmetric, so its normal is
+    exact to round-off (1e-6); the lips are shorter than two Laplacian radii, so theirs lean
+    toward the open ends and are checked for pointing into the slot (|n_y| > 0.7)."""
+    from tmps.kernels import pressure
+    from tmps.stepper import Solver
+
+    scene = load_scene(scenes_dir / "draining_tank.py", preset="ci")
+    solver = Solver(scene)
+    solver.initialise()
+    ps = solver.pressure
+    assert ps.n_w is not None
+    pressure.wall_normals(solver.state.pos, solver.state.kind, solver.nl.start, solver.nl.nbr,
+                          solver.const.r_lap, ps.wk, ps.n_w)
+    h, n = solver.state.host(), ps.n_w.to_numpy()
+    wall = h["kind"] == geo.WALL
+    x, y = h["pos"][:, 0], h["pos"][:, 1]
+    v, l0 = scene.values, scene.values["l0"]
+    y0, y1, xw = v["outlet_bottom"], v["outlet_bottom"] + v["outlet"], v["width"]
+    in_wall = wall & (x > xw + 1.5 * l0) & (x < xw + 2.5 * l0)  # a column inside the side wall, off its faces
+    lower = in_wall & (y < y0) & (y > y0 - l0)  # the lower lip's face row
+    upper = in_wall & (y > y1) & (y < y1 + l0)  # the upper lip's face row
+    floor = wall & (y < 0) & (y > -l0) & (x > 0.3 * xw) & (x < 0.7 * xw)
+    assert lower.sum() >= 1 and upper.sum() >= 1 and floor.sum() >= 3
+    assert np.all(n[lower, 1] > 0.7), n[lower]
+    assert np.all(n[upper, 1] < -0.7), n[upper]
+    np.testing.assert_allclose(n[floor], np.tile([0.0, 1.0], (floor.sum(), 1)), atol=1e-6)

@@ -72,7 +72,27 @@ def test_pressure_gradient_of_linear_is_exact(lattice, weight, gradient):
     s.p.from_numpy(5 * pos[:, 0] - 7 * pos[:, 1] + 100.0)
     # c_grad = d/n0 makes dvel = -<grad p>
     correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk_grad,
-                                 correction.GRADIENTS[gradient], 2.0 / k.n0_grad_force, s.dvel, False, s.p)
+                                 correction.GRADIENTS[gradient], 2.0 / k.n0_grad_force, s.dvel, False, s.p, False, 0.0,
+                                 0.0, 0.0)
+    grad = -s.dvel.to_numpy()
+    np.testing.assert_allclose(grad[inner], np.tile([5.0, -7.0], (inner.sum(), 1)), rtol=1e-9)
+
+
+@pytest.mark.parametrize("cap", [0.0, 30.0])
+@pytest.mark.parametrize("lattice", ["staggered", "square"])
+def test_stiffness_share_keeps_the_sum_gradient_of_linear_exact(lattice, cap):
+    """The tmps scheme's gradient (``gradient_stiffness``): the pressure split into s = min(p, cap)
+    through re/r - 1 and p - s through 1 - r^2/re^2, each normalised by its own n0, is still exact
+    on grad (5 x - 7 y + 100) = (5, -7) in the interior, with a cap of 30 Pa (below the field's
+    99.8-100.2 Pa, so s = 30 Pa everywhere: a constant share, a pure pair potential that cancels
+    on a complete neighbourhood) and without one (s = p: the classic weight alone)."""
+    solver, pos, inner = make(lattice, "classic", gradient_weight="paper", gradient_stiffness=1.0,
+                              stiffness_cap=cap)
+    s, nl, k = solver.state, solver.nl, solver.const
+    s.p.from_numpy(5 * pos[:, 0] - 7 * pos[:, 1] + 100.0)
+    correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk_grad,
+                                 correction.GRADIENTS["sum"], 2.0 / k.n0_grad_force, s.dvel, False, s.p, True, 1.0,
+                                 cap if cap > 0 else 1.0e300, k.stiff_share)
     grad = -s.dvel.to_numpy()
     np.testing.assert_allclose(grad[inner], np.tile([5.0, -7.0], (inner.sum(), 1)), rtol=1e-9)
 
@@ -119,7 +139,7 @@ def test_pair_cache_gives_the_divergence_matrix_and_gradient_of_the_direct_sums(
                                  ps.fs, ps.wall, k.n0_lap, ps.spp_w, ps.a_lo, ps.a_len, ps.a_col, ps.a_val, ps.diag)
         A, _ = ps.scipy()
         correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk_grad,
-                                     solver.gradient, 1.0, s.dvel, cached, ps.pair_f)
+                                     solver.gradient, 1.0, s.dvel, cached, ps.pair_f, False, 0.0, 0.0, 0.0)
         out[cached] = A, s.dvel.to_numpy(), s.div.to_numpy()
     (A0, g0, d0), (A1, g1, d1) = out[False], out[True]
     assert A0.nnz == A1.nnz and np.array_equal(A0.indices, A1.indices)

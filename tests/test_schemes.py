@@ -21,6 +21,11 @@ def test_every_scheme_sets_every_switch_to_a_value_its_parameter_accepts(scheme)
         assert spec[name].coerce(name, value) == value
 
 
+def test_experimental_parameters_are_parameters_no_scheme_sets():
+    assert set(schemes.EXPERIMENTAL) <= set(COMMON)
+    assert not set(schemes.EXPERIMENTAL) & set(schemes.SWITCHES)
+
+
 def test_a_scheme_missing_a_switch_is_refused():
     with pytest.raises(ValueError, match="missing"):
         schemes.Scheme("broken", "", {"weight": "classic"})

@@ -158,7 +158,7 @@ def cmd_params(args) -> int:
     row = lambda name, default, p: print(f"{name:<20} {str(default):<12} {p.unit:<9} {p.accepts()}; {p.doc}")  # noqa: E731
     print(f"{'name':<20} {'default':<12} {'unit':<9} accepts / meaning")
     for name, p in spec.items():
-        if name not in schemes.SWITCHES:
+        if name not in schemes.SWITCHES and name not in schemes.EXPERIMENTAL:
             row(name, p.default, p)
     default = schemes.get(spec["scheme"].default)
     print(f"\nscheme switches: set by the scheme (default {default.name}; --scheme NAME picks another); "
@@ -166,6 +166,11 @@ def cmd_params(args) -> int:
     for name in schemes.SWITCHES:
         if name in spec:
             row(name, default.switches[name], spec[name])
+    print("\nexperimental: candidates no scheme uses, off by default "
+          "(benchmarks/results/scheme/FINDINGS_candidates.md)")
+    for name in schemes.EXPERIMENTAL:
+        if name in spec:
+            row(name, spec[name].default, spec[name])
     print("\nschemes (tmps/schemes.py):")
     for s in schemes.SCHEMES.values():
         print(f"  {s.name:<10} {s.summary}")

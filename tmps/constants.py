@@ -44,6 +44,7 @@ class Constants:
     n0_pnd: float  # n0 at r_pnd: reference of the source term and the density surface rule
     n0_grad: float  # n0 at r_grad: normalises the velocity divergence
     n0_grad_force: float  # n0 at r_grad with the gradient's own weight: normalises the pressure gradient (eq. 4)
+    stiff_share: float  # sum gradient: n0_grad_force / n0(classic, r_grad), normalises the classic pair factor
     n0_lap: float  # n0 at r_lap: the full weight sum that space potential particles complete
     c_lap: float  # 1/m^2, 2d/(lambda n0) at r_lap: pressure Laplacian coefficient (eq. 5)
     c_visc: float  # 1/s, nu 2d/(lambda n0) at r_visc: viscosity coefficient (eq. 5 applied to u)
@@ -72,6 +73,8 @@ class Constants:
             r_coarse=max(num.solver.deflation_cell, r.re_lap) * l0 * (1.0 + COARSE_MARGIN),
             n0_pnd=pnd.n0, n0_grad=grad.n0, n0_lap=lap.n0,
             n0_grad_force=lattice_constants(r.lattice, l0, r.re_grad, r.gradient_weight).n0,
+            stiff_share=lattice_constants(r.lattice, l0, r.re_grad, r.gradient_weight).n0
+            / lattice_constants(r.lattice, l0, r.re_grad, "classic").n0,
             c_lap=2 * DIM / (lap.lam * lap.n0),
             c_visc=scene.physics.nu * 2 * DIM / (visc.lam * visc.n0),
             c_div=DIM / grad.n0,

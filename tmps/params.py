@@ -121,6 +121,12 @@ COMMON: dict[str, Param] = {
     "gradient_weight": Param("classic", "", "weight function of the pressure gradient alone (eq. 4): classic = "
                              "re/r - 1, paper = 1 - r^2/re^2; the other stages keep weight",
                              choices=("paper", "classic")),
+    "gradient_stiffness": Param(0.0, "", "gradient = sum: share beta of the pair factor w / r^2 taken from the classic "
+                                "weight re/r - 1 (each share normalised by its own n0): the sum form's pair potential "
+                                "of strength p is then beta times as stiff as classic's (0 = the gradient_weight alone)",
+                                (0.0, 1.0)),
+    "stiffness_cap": Param(0.0, "Pa", "gradient_stiffness: the classic weight carries s = min(beta p, cap) of the "
+                           "pressure and the gradient weight p - s (0 = no cap: s = beta p)", (0.0, 1.0e6)),
     "re_pnd": Param(2.1, "l0", "radius of number density and source term", (1.0, 6.0)),
     "re_grad": Param(4.0, "l0", "radius of the pressure gradient", (1.0, 6.0)),
     "re_lap": Param(4.0, "l0", "radius of the Laplacian in the pressure Poisson equation", (1.0, 6.0)),
@@ -155,6 +161,10 @@ COMMON: dict[str, Param] = {
                            "neumann = walls enter the fluid rows through the projection's Neumann condition and "
                            "take their pressure from the fluid (Adami et al. 2012; needs free_surface = spp)",
                            choices=("solve", "neumann")),
+    "wall_normal": Param("fluid", "", "wall_pressure = neumann: the wall normal of the Neumann condition: fluid = one per "
+                         "fluid particle, toward its wall neighbours; wall = each wall particle's own, away from its "
+                         "solid neighbours (defined in channels two particles wide; kernels/pressure.py)",
+                         choices=("fluid", "wall")),
     "gradient": Param("sum", "", "pressure gradient pair term: pmin = p_j - p_hat_i (Koshizuka and Oka 1996, "
                       "the paper's eq. 4); sum = p_i + p_j (antisymmetric: conserves momentum); corrected = "
                       "C_i (p_j - p_i) with the correction matrix C_i (Khayyer and Gotoh 2011: exact on a linear "
@@ -391,12 +401,16 @@ class PressureEquation:
     gradient_lambda_min: float = 0.25  # corrected gradient: eigenvalue clip of the moment matrix
     gradient_centre: str = "particle"  # corrected gradient: particle or mean
     gradient_lambda_sum: float = 0.0  # corrected gradient: below this eigenvalue the sum form
+    wall_normal: str = "fluid"  # neumann walls: fluid (one normal per fluid particle) or wall (each wall's own)
+    gradient_stiffness: float = 0.0  # sum gradient: share of the classic weight's pair factor
+    stiffness_cap: float = 0.0  # Pa, cap of that share's pressure; 0 = none
 
     FROM = {"source": "source", "mixed_gamma": "mixed_gamma", "relax": "relax",
             "compressibility": "compressibility", "clamp_negative": "clamp_negative",
             "free_surface": "free_surface", "gradient": "gradient", "wall_pressure": "wall_pressure",
             "gradient_dummies": "gradient_dummies", "gradient_lambda_min": "gradient_lambda_min",
-            "gradient_centre": "gradient_centre", "gradient_lambda_sum": "gradient_lambda_sum"}
+            "gradient_centre": "gradient_centre", "gradient_lambda_sum": "gradient_lambda_sum",
+            "gradient_stiffness": "gradient_stiffness", "stiffness_cap": "stiffness_cap", "wall_normal": "wall_normal"}
 
 
 @dataclass(frozen=True)
@@ -522,7 +536,7 @@ GROUPS = {"radii": Radii, "surface": SurfaceRule, "pressure": PressureEquation, 
 
 # common parameters added after some callers built their flat mappings: their defaults fill a mapping
 # that lacks them
-NEWER_COMMON = ("gradient_dummies", "gradient_lambda_min", "gradient_centre", "gradient_lambda_sum", "shifting", "shift_radius", "shift_r", "shift_n",
+NEWER_COMMON = ("wall_normal", "gradient_stiffness", "stiffness_cap", "gradient_dummies", "gradient_lambda_min", "gradient_centre", "gradient_lambda_sum", "shifting", "shift_radius", "shift_r", "shift_n",
                 "shift_cap", "shift_surface", "shift_tangential", "shift_velocity")
 
 

@@ -109,6 +109,11 @@ class PressureSystem:
         self.wall = pressure.WALL_PRESSURES[equation.wall_pressure]
         # wall_pressure = neumann: the pressure gradient the walls impose on each fluid particle (Pa/m)
         self.grad_w = ti.Vector.field(2, ti.f64, count) if equation.wall_pressure == "neumann" else None
+        # wall_normal = wall: each wall particle's own normal (computed once, at the first assembly)
+        self.n_w = (ti.Vector.field(2, ti.f64, count) if equation.wall_pressure == "neumann"
+                    and equation.wall_normal == "wall" else None)
+        self._n_w_done = False
+        self._rho_dt = 0.0  # rho / dt of the last assembly (kg/m^3/s), for the walls' pressure after the solve
         # weight of each particle's space potential particle (free_surface = spp only)
         self.spp_w = ti.field(ti.f64, count) if equation.free_surface == "spp" else self.b
         self.path = solver_path(solver.cg_path)
@@ -191,7 +196,14 @@ class PressureSystem:
         coef_pnd, coef_div = c.source_coefficients(dt)
         pressure.source_term(s.kind, s.surface, s.pnd, s.div, c.n0_pnd, coef_pnd, coef_div, self.fs, self.wall,
                              self.b)
-        if self.grad_w is not None:  # wall_pressure = neumann: the walls' condition, into b
+        self._rho_dt = c.rho / dt
+        if self.n_w is not None:  # wall_pressure = neumann, each wall particle's own normal
+            if not self._n_w_done:
+                pressure.wall_normals(s.pos, s.kind, nl.start, nl.nbr, c.r_lap, self.wk, self.n_w)
+                self._n_w_done = True
+            pressure.wall_neumann_rhs_wall_normals(s.pos, s.vel, s.kind, nl.start, nl.nbr, c.r_lap, self.wk,
+                                                   c.c_lap, c.rho / dt, self.rho_g, self.n_w, self.b)
+        elif self.grad_w is not None:  # wall_pressure = neumann: the walls' condition, into b
             pressure.wall_neumann_rhs(s.pos, s.vel, s.kind, nl.start, nl.nbr, c.r_lap, self.wk, c.c_lap,
                                       c.rho / dt, self.rho_g, self.grad_w, self.b)
 
@@ -199,7 +211,11 @@ class PressureSystem:
         """p = the solution (negative values clamped if asked); with wall_pressure = neumann
         the walls then take theirs from the fluid, for the gradient."""
         pressure.store_pressure(self.p_solve, s.kind, int(self.equation.clamp_negative), s.p)
-        if self.grad_w is not None:
+        if self.n_w is not None:
+            pressure.wall_pressure_from_fluid_wall_normals(s.pos, s.vel, s.kind, self.nl.start, self.nl.nbr,
+                                                           self.const.r_grad, self.wk, self._rho_dt, self.rho_g,
+                                                           self.n_w, s.p)
+        elif self.grad_w is not None:
             pressure.wall_pressure_from_fluid(s.pos, s.kind, self.nl.start, self.nl.nbr, self.const.r_grad, self.wk,
                                               self.grad_w, s.p)
 

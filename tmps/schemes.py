@@ -18,7 +18,7 @@ The schemes (each one's ``doc`` says what it conserves, what it was checked on
 and where it is known to fail; the README's method table has the stage x
 scheme view):
 
-    tmps       the default of every scene.
+    tmps       the default of every scene: today the classic bundle below.
     paper2004  Tanaka, Mukai and Taruya (2004) as published: p = 0 on the
                particles judged at the free surface, the p_hat = min gradient
                (Koshizuka and Oka 1996), the chord surface tension (eqs. 8-14).
@@ -28,7 +28,11 @@ scheme view):
                csf surface tension at an eighth of the capillary step): the
                earlier hydrostatic, dam-break, draining-tank and droplet model.
     smooth     ``classic`` with the smooth weight 1 - r^2/re^2 in every stage:
-               the earlier U-tube and slosh model.
+               the U-tube and slosh model.
+    regularised  the best candidate for tmps so far: the sum gradient on the smooth
+               weight plus a regulariser of particle order that does not scale with
+               the pressure, walls by the Neumann condition.  Not yet the default:
+               its ``doc`` says where it fails.
 
 ``classic`` and ``smooth`` reproduce the earlier per-scene models bit for bit
 (``benchmarks/same_outputs.py`` runs its cases under them), so a later change
@@ -43,12 +47,19 @@ from typing import Any, Mapping
 
 # Every parameter a scheme sets, in the order ``tmps params`` lists them.  A run's value of each
 # comes from its scheme unless ``--set`` overrides it (an experiment, recorded in the manifest).
-SWITCHES = ("weight", "gradient_weight", "gradient", "free_surface", "wall_pressure", "source", "surface_rule",
-            "collision", "clamp_negative", "freeze_surface", "st_model", "csf_curvature", "capillary_factor")
+SWITCHES = ("weight", "gradient_weight", "gradient", "gradient_stiffness", "stiffness_cap", "free_surface",
+            "wall_pressure", "wall_normal", "source", "surface_rule", "collision", "clamp_negative", "freeze_surface", "st_model",
+            "csf_curvature", "capillary_factor")
+# Candidates measured for the tmps scheme that no scheme uses (benchmarks/results/scheme/FINDINGS_candidates.md):
+# ordinary parameters, off by default, that ``tmps params`` lists apart as experimental
+EXPERIMENTAL = ("gradient_dummies", "gradient_lambda_min", "gradient_centre", "gradient_lambda_sum", "shifting",
+                "shift_radius", "shift_r", "shift_n", "shift_cap", "shift_surface", "shift_tangential",
+                "shift_velocity")
 
 # the project's earlier global default, the base the other bundles are written against
 _CLASSIC = {
-    "weight": "classic", "gradient_weight": "classic", "gradient": "sum", "free_surface": "spp",
+    "weight": "classic", "gradient_weight": "classic", "gradient": "sum", "gradient_stiffness": 0.0,
+    "stiffness_cap": 0.0, "free_surface": "spp", "wall_normal": "fluid",
     "wall_pressure": "solve", "source": "mixed", "surface_rule": "and", "collision": True,
     "clamp_negative": True, "freeze_surface": False,
     "st_model": "csf", "csf_curvature": "corrected", "capillary_factor": 0.125,
@@ -109,11 +120,39 @@ PAPER2004 = Scheme(
     about 0.05 s; on another CPU's vector width its Laplace-pressure refinement moves by
     about 2 % (benchmarks/results/free_surface/).""")
 
-# the default: today the classic bundle (the scheme issue's candidates are measured against it in
-# benchmarks/results/scheme/)
+REGULARISED = Scheme(
+    "regularised", "a candidate for tmps: sum gradient, smooth weight plus a 20 Pa regulariser, Neumann walls, spp, csf",
+    {**_CLASSIC, "gradient_weight": "paper", "gradient_stiffness": 1.0, "stiffness_cap": 20.0,
+     "wall_pressure": "neumann", "wall_normal": "wall"},
+    doc="""
+    The pressure gradient is the sum form with the smooth weight 1 - r^2/re^2 (no yield
+    stress of order p, so slow flows swing) plus a regulariser of particle order that does not
+    scale with p: the share s = min(p, 20 Pa) of the pressure acts through the classic weight
+    re/r - 1 between fluid particles (a pair potential of at most 20 Pa, about rho g l0 at
+    2 mm), the rest p - s through the smooth one, so the gradient stays consistent on the
+    lattice and every pair force stays equal and opposite (kernels/correction.py).  The other
+    stages keep re/r - 1 (with the smooth weight there too, a drop of water heats up: kinetic
+    energy 12 % of its surface energy at R = 10 l0, and the Laplace pressure is 17 % high at
+    30 l0).  Walls enter through the Neumann condition, each wall particle with its own normal
+    (kernels/pressure.py), so the first step carries the whole weight.  Space potential
+    particles at the free surface; csf surface tension at an eighth of the capillary step.
+    Conserves: momentum (every pair force is antisymmetric; the walls' are external).
+    Checked on: the scheme issue's table (benchmarks/results/scheme/, made by
+    benchmarks/scheme_targets.py): the still tank, the U-tube, the slosh, the pipe, the drop,
+    the dam break, the draining tank and the vessels.
+    Known to fail (that table and the test suite run on it): the slosh decays at about
+    0.9 1/s and swings 4 % fast; the U-tube damps at about 1.5 1/s; the vessels settle 0.8 mm
+    above the level that conserves the volume; the still tank's start-up peaks at about
+    4 mm/s and its water ends 0.1 % higher in potential energy than the lattice it started
+    from; the Neumann walls let 13 particles through the far corner of the dam break at
+    l0 = 4 mm; the elliptic drop of water (R = 10 l0) gains amplitude; at the paper's
+    spacing the pipe throws 5 particles out of its top by 0.4 s.  So it is not the default.""")
+
+# the default: the classic bundle, until a candidate (``regularised`` is the best so far) is at least as good as
+# each scene's earlier model on every row of the scheme issue's table (benchmarks/results/scheme/)
 TMPS = Scheme("tmps", "the default of every scene: " + CLASSIC.summary, _CLASSIC, doc=CLASSIC.doc)
 
-SCHEMES: dict[str, Scheme] = {s.name: s for s in (TMPS, PAPER2004, CLASSIC, SMOOTH)}
+SCHEMES: dict[str, Scheme] = {s.name: s for s in (TMPS, PAPER2004, CLASSIC, SMOOTH, REGULARISED)}
 DEFAULT = "tmps"
 
 

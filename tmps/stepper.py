@@ -195,7 +195,9 @@ class Solver:
                 pe.gradient_lambda_sum, s.dvel, cached, ps.pair_f)
         else:
             correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, c.r_grad, self.wk_grad,
-                                         self.gradient, c.gradient_coefficient(dt), s.dvel, cached, ps.pair_f)
+                                         self.gradient, c.gradient_coefficient(dt), s.dvel, cached, ps.pair_f,
+                                         pe.gradient_stiffness > 0.0, pe.gradient_stiffness,
+                                         pe.stiffness_cap if pe.stiffness_cap > 0.0 else 1.0e300, c.stiff_share)
         correction.apply_velocity_change(s.pos, s.vel, s.kind, s.dvel, dt)
 
     def shift_particles(self) -> None:

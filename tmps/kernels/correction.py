@@ -62,6 +62,29 @@ the ``gradient`` parameter:
           Khayyer and Gotoh's tensile instability) and the still tank blows up
           at the walls and the wall-surface corners within 0.05-0.3 s.
 
+Stiffness (``gradient_stiffness`` beta > 0, with ``sum``; the tmps scheme's): the sum form
+is the consistent gradient plus 2 p_i sum_j x_ij w_ij / r_ij^2, a pair potential of
+strength p.  With the singular weight re/r - 1 that potential is stiff enough to hold
+the lattice still, but it is a yield stress of about 0.1 p that freezes slow flows; with
+the smooth weight 1 - r^2/re^2 slow flows swing but still water convects.  The two jobs
+are split by giving the pressure two shares:
+
+    P_ij x_ij f_ij  ->  x_ij [ (p_i - s_i + p_j - s_j) f_ij + (s_i + s_j) (n0 / n0_c) f^c_ij ],
+    s = min(beta p, cap)
+
+with f = w / r^2 of the gradient's weight (normalised by its n0) and f^c that of
+re/r - 1 (normalised by its own n0_c).  Each share is a sum form, so the gradient stays
+consistent on the lattice and every pair force stays equal and opposite (momentum
+conserved); the classic share acts between fluid particles only (at a wall the Neumann
+condition's extrapolated pressure, tens of kPa at an impact, made the steep classic pair
+factor blow the dam break up at 0.14 s), and, capped at ``stiffness_cap`` (Pa), it is a
+regulariser of particle order whose strength does not grow with depth (about rho g l0 at 2 mm): the
+literature's separation of a consistent pressure force from a regulariser that does not
+scale with p (Tsuruta, Khayyer and Gotoh 2013; Sun et al. 2017 do it with a repulsion or a
+shift).  Without a cap, s = beta p blends the two weights.  Measured on the still tank
+(2 mm, 5 s, the smooth weight, Neumann walls): u_max 17.6 mm/s without, 1.3-1.9 mm/s with
+beta = 1 and a cap of 10-40 Pa, 13 mm/s at 5 Pa (benchmarks/results/scheme/).
+
 All forms take w_ij / r_ij^2 from ``weight.w_over_r2`` (one division).
 Then for fluid particles u' = -(dt / rho) <grad p>_i, u = u* + u', x = x* + dt u'.
 """
@@ -92,7 +115,8 @@ def pair_factor(r2, re, wk: ti.template(), cached: ti.template(), pair_f, k):
 @kernel
 def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(), start: ti.template(),
                       nbr: ti.template(), re: float, wk: ti.template(), form: ti.template(), c_grad: float,
-                      dvel: ti.template(), cached: ti.template(), pair_f: ti.template()):
+                      dvel: ti.template(), cached: ti.template(), pair_f: ti.template(), stiff: ti.template(),
+                      beta: float, cap: float, stiff_share: float):
     """dvel_i = -c_grad sum_j P_ij x_ij w_ij / r_ij^2;  c_grad = (dt/rho) d/n0;
     form = GRADIENTS[name] (module docstring).  With ``cached`` w_ij / r_ij^2 is the pair cache's
     pair_f[k] (``pressure.divergence_and_matrix``, same list, positions, radius and weight)."""
@@ -124,7 +148,17 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
                     r2 = x_ij.dot(x_ij)
                     if r2 > 0.0:
                         p_j = p[i] if kind[j] == DUMMY else p[j]  # a dummy mirrors p_i
-                        g += (p[i] + p_j) * x_ij * pair_factor(r2, re, wk, cached, pair_f, k)
+                        f = pair_factor(r2, re, wk, cached, pair_f, k)
+                        if ti.static(stiff):
+                            # s = min(beta p, cap) of the pressure on the classic weight, p - s on the
+                            # gradient weight (module docstring, stiffness)
+                            s_i, s_j = ti.min(beta * p[i], cap), ti.min(beta * p_j, cap)
+                            if kind[j] != FLUID:  # fluid pairs only: the walls hold the fluid by the pressure
+                                s_i, s_j = 0.0, 0.0
+                            g += x_ij * ((p[i] - s_i + p_j - s_j) * f + (s_i + s_j) * stiff_share
+                                         * w_over_r2(r2, re, 1))
+                        else:
+                            g += (p[i] + p_j) * x_ij * f
             du = -c_grad * g
         dvel[i] = du
 

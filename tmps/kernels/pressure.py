@@ -44,6 +44,17 @@ The walls (``wall_pressure``):
                particle takes p_w = sum_f w (p_f + G_f . x_fw) / sum_f w over the fluid
                within re_grad (``wall_pressure_from_fluid``; Adami, Hu and Adams 2012,
                J. Comput. Phys. 231, 7057, eq. 27, with the projection's normal term).
+               The normal (``wall_normal``): fluid = n_i, the unit vector from fluid
+               particle i toward its wall and dummy neighbours, one for all of i's wall
+               pairs; wall = n_j, each wall particle's own normal, away from its wall
+               and dummy neighbours (``wall_normals``, once: walls are fixed), so the
+               pair i-j uses G_ij = G(u*_i, n_j), and the wall particle takes
+               p_w = sum_f w (p_f + G(u*_f, n_w) . x_fw) / sum_f w.  In a channel two
+               particles wide (the draining tank's slot, the U-tube's bend, the pipe's
+               mouth) a fluid particle's walls lie on opposite sides, n_i is the
+               normalised difference of two near-equal sums, and the Neumann run blew up
+               (the draining tank at 0.025 s, the dam break at its impact on the far
+               wall); the wall's own normal is defined wherever the wall has a face.
 
 Dummy particles take no part
 (Koshizuka's textbook MPS).  gamma is the source relaxation (``relax``,
@@ -262,6 +273,69 @@ def wall_gradient(u, n, rho_dt, rho_g):
     """G = (rho/dt)(u* . n) n + rho (g - (g . n) n) (Pa/m): the pressure gradient a wall imposes on
     a fluid particle with predicted velocity u and wall normal n (module docstring, wall = neumann)."""
     return rho_dt * u.dot(n) * n + (rho_g - rho_g.dot(n) * n)
+
+
+@kernel
+def wall_normals(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(), re: float,
+                 wk: ti.template(), n_w: ti.template()):
+    """n_w = for each wall particle the unit vector away from its wall and dummy neighbours within re
+    (-sum x_ij w_ij / r_ij, normalised: toward the fluid side of the wall's face); 0 for other
+    particles and inside a wall whose sides cancel (module docstring, ``wall_normal = wall``)."""
+    for i in pos:
+        nv = ti.Vector([0.0, 0.0])
+        if kind[i] == WALL:
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if kind[j] == WALL or kind[j] == DUMMY:
+                    x_ij = pos[j] - pos[i]
+                    r_ij = x_ij.norm()
+                    if r_ij < re and r_ij > 0.0:
+                        nv -= x_ij * w(r_ij, re, wk) / r_ij
+            if nv.norm() > 0.0:
+                nv = nv / nv.norm()
+        n_w[i] = nv
+
+
+@kernel
+def wall_neumann_rhs_wall_normals(pos: ti.template(), vel: ti.template(), kind: ti.template(), start: ti.template(),
+                                  nbr: ti.template(), re: float, wk: ti.template(), c_lap: ti.f64, rho_dt: float,
+                                  rho_g: ti.math.vec2, n_w: ti.template(), b: ti.template()):
+    """wall = neumann with wall_normal = wall, fluid rows: b_i += sum over wall neighbours j of
+    c w_ij G(u*_i, n_j) . x_ij, with each wall particle's own normal n_j (``wall_normals``)."""
+    for i in pos:
+        if kind[i] == FLUID:
+            acc = ti.cast(0.0, ti.f64)
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if kind[j] == WALL:
+                    x_ij = pos[j] - pos[i]
+                    r_ij = x_ij.norm()
+                    if r_ij < re and r_ij > 0.0:
+                        gp = wall_gradient(vel[i], n_w[j], rho_dt, rho_g)
+                        acc += c_lap * ti.cast(w(r_ij, re, wk), ti.f64) * ti.cast(gp.dot(x_ij), ti.f64)
+            b[i] += acc
+
+
+@kernel
+def wall_pressure_from_fluid_wall_normals(pos: ti.template(), vel: ti.template(), kind: ti.template(),
+                                          start: ti.template(), nbr: ti.template(), re: float, wk: ti.template(),
+                                          rho_dt: float, rho_g: ti.math.vec2, n_w: ti.template(), p: ti.template()):
+    """wall = neumann with wall_normal = wall, after the solve: p_w = sum_f w (p_f + G(u*_f, n_w) . x_fw)
+    / sum_f w over the fluid within re; 0 with no fluid near."""
+    for i in pos:
+        if kind[i] == WALL:
+            sw = 0.0
+            sp = 0.0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if kind[j] == FLUID:
+                    x_ji = pos[i] - pos[j]
+                    r = x_ji.norm()
+                    if r < re:
+                        ww = w(r, re, wk)
+                        sw += ww
+                        sp += ww * (p[j] + wall_gradient(vel[j], n_w[i], rho_dt, rho_g).dot(x_ji))
+            p[i] = sp / sw if sw > 0.0 else 0.0
 
 
 @kernel
