@@ -148,7 +148,7 @@ def test_neumann_wall_normals_point_from_each_wall_face_into_the_fluid(scenes_di
     from tmps.kernels import pressure
     from tmps.stepper import Solver
 
-    scene = load_scene(scenes_dir / "draining_tank.py", preset="ci")
+    scene = load_scene(scenes_dir / "draining_tank.py", preset="ci", overrides={"scheme": "regularised"})
     solver = Solver(scene)
     solver.initialise()
     ps = solver.pressure

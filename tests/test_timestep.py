@@ -57,9 +57,12 @@ def test_viscous_limit_binds_for_a_viscous_fluid():
 
 
 def test_capillary_limit_binds_with_strong_surface_tension():
-    """sigma = 50 N/m: sqrt(rho l0^3 / (2 pi sigma)) = 5.6e-5 s, below Courant's 2e-4 s."""
+    """sigma = 50 N/m: capillary_factor sqrt(rho l0^3 / (2 pi sigma)) (5.6e-5 s times the scheme's
+    factor, 0.125 for csf), below Courant's 2e-4 s."""
     s = scene(courant=0.2, u_ref=1.0, nu=1e-6, surface_tension=True, sigma=50.0)
-    expected = math.sqrt(1000.0 * L0**3 / (2 * math.pi * 50.0))
+    factor = s.numerics.tension.capillary_factor
+    assert factor == s.values["capillary_factor"] > 0
+    expected = factor * math.sqrt(1000.0 * L0**3 / (2 * math.pi * 50.0))
     assert expected < 0.5 * 0.2 * L0 / 1.0
     assert choose_dt(s, 1.0) == pytest.approx(expected, rel=1e-15)
 
