@@ -211,13 +211,11 @@ class PressureSystem:
         """p = the solution (negative values clamped if asked); with wall_pressure = neumann
         the walls then take theirs from the fluid, for the gradient."""
         pressure.store_pressure(self.p_solve, s.kind, int(self.equation.clamp_negative), s.p)
-        if self.n_w is not None:
-            pressure.wall_pressure_from_fluid_wall_normals(s.pos, s.vel, s.kind, self.nl.start, self.nl.nbr,
-                                                           self.const.r_grad, self.wk, self._rho_dt, self.rho_g,
-                                                           self.n_w, s.p)
-        elif self.grad_w is not None:
-            pressure.wall_pressure_from_fluid(s.pos, s.kind, self.nl.start, self.nl.nbr, self.const.r_grad, self.wk,
-                                              self.grad_w, s.p)
+        if self.grad_w is not None:
+            pressure.wall_pressure_from_fluid(s.pos, s.vel, s.kind, self.nl.start, self.nl.nbr, self.const.r_grad,
+                                              self.wk, self._rho_dt, self.rho_g, self.grad_w,
+                                              self.n_w if self.n_w is not None else self.grad_w, self.n_w is not None,
+                                              s.p)
 
     # 5c
     def apply_dirichlet(self, s: ParticleState) -> None:

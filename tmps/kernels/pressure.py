@@ -317,28 +317,6 @@ def wall_neumann_rhs_wall_normals(pos: ti.template(), vel: ti.template(), kind: 
 
 
 @kernel
-def wall_pressure_from_fluid_wall_normals(pos: ti.template(), vel: ti.template(), kind: ti.template(),
-                                          start: ti.template(), nbr: ti.template(), re: float, wk: ti.template(),
-                                          rho_dt: float, rho_g: ti.math.vec2, n_w: ti.template(), p: ti.template()):
-    """wall = neumann with wall_normal = wall, after the solve: p_w = sum_f w (p_f + G(u*_f, n_w) . x_fw)
-    / sum_f w over the fluid within re; 0 with no fluid near."""
-    for i in pos:
-        if kind[i] == WALL:
-            sw = 0.0
-            sp = 0.0
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                if kind[j] == FLUID:
-                    x_ji = pos[i] - pos[j]
-                    r = x_ji.norm()
-                    if r < re:
-                        ww = w(r, re, wk)
-                        sw += ww
-                        sp += ww * (p[j] + wall_gradient(vel[j], n_w[i], rho_dt, rho_g).dot(x_ji))
-            p[i] = sp / sw if sw > 0.0 else 0.0
-
-
-@kernel
 def wall_neumann_rhs(pos: ti.template(), vel: ti.template(), kind: ti.template(), start: ti.template(),
                      nbr: ti.template(), re: float, wk: ti.template(), c_lap: ti.f64, rho_dt: float,
                      rho_g: ti.math.vec2, grad_w: ti.template(), b: ti.template()):
@@ -369,11 +347,13 @@ def wall_neumann_rhs(pos: ti.template(), vel: ti.template(), kind: ti.template()
 
 
 @kernel
-def wall_pressure_from_fluid(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(),
-                             re: float, wk: ti.template(), grad_w: ti.template(), p: ti.template()):
-    """wall = neumann, after the solve: p_w = sum_f w (p_f + G_f . x_fw) / sum_f w over the fluid
-    within re (G_f = grad_w, from ``wall_neumann_rhs``); 0 with no fluid near (Adami, Hu and
-    Adams 2012)."""
+def wall_pressure_from_fluid(pos: ti.template(), vel: ti.template(), kind: ti.template(), start: ti.template(),
+                             nbr: ti.template(), re: float, wk: ti.template(), rho_dt: float, rho_g: ti.math.vec2,
+                             grad_w: ti.template(), n_w: ti.template(), per_wall: ti.template(), p: ti.template()):
+    """wall = neumann, after the solve: p_w = sum_f w (p_f + G . x_fw) / sum_f w over the fluid within
+    re; 0 with no fluid near (Adami, Hu and Adams 2012).  G = grad_w_f (from ``wall_neumann_rhs``,
+    the fluid particle's normal), or with ``per_wall`` (wall_normal = wall) G(u*_f, n_w), the wall
+    particle's own normal (``wall_normals``; n_w unused otherwise)."""
     for i in pos:
         if kind[i] == WALL:
             sw = 0.0
@@ -386,7 +366,10 @@ def wall_pressure_from_fluid(pos: ti.template(), kind: ti.template(), start: ti.
                     if r < re:
                         ww = w(r, re, wk)
                         sw += ww
-                        sp += ww * (p[j] + grad_w[j].dot(x_ji))
+                        g = grad_w[j]
+                        if ti.static(per_wall):
+                            g = wall_gradient(vel[j], n_w[i], rho_dt, rho_g)
+                        sp += ww * (p[j] + g.dot(x_ji))
             p[i] = sp / sw if sw > 0.0 else 0.0
 
 
