@@ -184,7 +184,8 @@ def run(scene, out=None, *, preset: str | None = None, force: bool = False, prog
         **params) -> Run:
     """Run a scene script (path) to its end and return the ``Run``.
 
-    ``params`` are scene parameters by name (``l0=1e-3``, ``t_end=0.5``, ``surface_tension=False``;
+    ``params`` are scene parameters by name (``l0=1e-3``, ``t_end=0.5``, ``surface_tension=False``,
+    ``scheme="paper2004"`` for another physical model, tmps/schemes.py;
     ``tmps params SCENE`` lists them), checked as the CLI checks them: a bad value raises
     ``tmps.params.ParameterError`` before any Taichi work.  ``out`` defaults to
     renders/<scene name>/; a folder that already holds results raises unless ``force``.

@@ -1,6 +1,6 @@
 """Command line: ``tmps run``, ``tmps render``, ``tmps bench``.
 
-    tmps run SCENE.py [--out DIR] [--t-end S] [--l0 M] [--dt S|auto] [--preset NAME]
+    tmps run SCENE.py [--out DIR] [--t-end S] [--l0 M] [--dt S|auto] [--preset NAME] [--scheme NAME]
                       [--set NAME=VALUE ...] [--snapshot-every S] [--arch ARCH] [--force]
     tmps params SCENE.py      list a scene's parameters, defaults, units and ranges
 
