@@ -65,6 +65,7 @@ class Constants:
         r, pe = num.radii, num.pressure
         lc = lambda re_l0: lattice_constants(r.lattice, l0, re_l0, r.weight)  # noqa: E731
         pnd, grad, lap, visc = lc(r.re_pnd), lc(r.re_grad), lc(r.re_lap), lc(r.re_visc)
+        n0_grad_force = lattice_constants(r.lattice, l0, r.re_grad, r.gradient_weight).n0
         return cls(
             r_pnd=pnd.re, r_grad=grad.re, r_lap=lap.re, r_visc=visc.re,
             r_list=(num.re_max + r.skin) * l0,
@@ -72,9 +73,8 @@ class Constants:
             r_col=num.collision.distance * l0, skin=r.skin * l0,
             r_coarse=max(num.solver.deflation_cell, r.re_lap) * l0 * (1.0 + COARSE_MARGIN),
             n0_pnd=pnd.n0, n0_grad=grad.n0, n0_lap=lap.n0,
-            n0_grad_force=lattice_constants(r.lattice, l0, r.re_grad, r.gradient_weight).n0,
-            stiff_share=lattice_constants(r.lattice, l0, r.re_grad, r.gradient_weight).n0
-            / lattice_constants(r.lattice, l0, r.re_grad, "classic").n0,
+            n0_grad_force=n0_grad_force,
+            stiff_share=n0_grad_force / lattice_constants(r.lattice, l0, r.re_grad, "classic").n0,
             c_lap=2 * DIM / (lap.lam * lap.n0),
             c_visc=scene.physics.nu * 2 * DIM / (visc.lam * visc.n0),
             c_div=DIM / grad.n0,
