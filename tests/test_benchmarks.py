@@ -70,3 +70,21 @@ def test_list_order_twins_are_round_off_twins(tmp_path):
     a, b = (np.load(tmp_path / f"shift_{s}" / "snapshots" / "snap_000001.npz") for s in ("0", "0.5"))
     d = np.abs(a["pos"] - b["pos"]).max()
     assert 0.0 < d < 1e-6 * 2e-3
+
+
+def test_neumann_wall_normals_leave_list_order_twins_round_off_twins(tmp_path):
+    """The regularised scheme's Neumann walls (each wall particle's own normal): two list orders of
+    the 2 mm pipe stay round-off twins over 25 steps.  Measured 4.1e-6 m apart (2e-3 l0) while a
+    wall particle whose solid sides cancel took the direction of its round-off as its normal, a
+    direction that changes with the list order; 1.8e-11 m once such a particle has no normal
+    (kernels/pressure.py, wall_normals).  Bound: 1e-6 l0, as for the paper model's twins above."""
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "list_order_twins.py"), "scenes/pipe_in_tank.py",
+                          str(tmp_path), "--shifts", "0,0.5", "--set", "l0=2e-3", "--set", "t_end=0.01",
+                          "--set", "snapshot_every=0.01", "--set", "scheme=regularised", "--ref", "none"],
+                         cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    import numpy as np
+
+    a, b = (np.load(tmp_path / f"shift_{s}" / "snapshots" / "snap_000001.npz") for s in ("0", "0.5"))
+    d = np.abs(a["pos"] - b["pos"]).max()
+    assert 0.0 < d < 1e-6 * 2e-3

@@ -284,15 +284,22 @@ def wall_normals(pos: ti.template(), kind: ti.template(), start: ti.template(), 
     for i in pos:
         nv = ti.Vector([0.0, 0.0])
         if kind[i] == WALL:
+            wsum = 0.0
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
                 if kind[j] == WALL or kind[j] == DUMMY:
                     x_ij = pos[j] - pos[i]
                     r_ij = x_ij.norm()
                     if r_ij < re and r_ij > 0.0:
-                        nv -= x_ij * w(r_ij, re, wk) / r_ij
-            if nv.norm() > 0.0:
+                        w_ij = w(r_ij, re, wk)
+                        nv -= x_ij * w_ij / r_ij
+                        wsum += w_ij
+            # sides that cancel leave round-off, whose direction would differ from one list order to
+            # the next: below 1e-6 of the weight sum there is no face and no normal
+            if nv.norm() > 1.0e-6 * wsum:
                 nv = nv / nv.norm()
+            else:
+                nv = ti.Vector([0.0, 0.0])
         n_w[i] = nv
 
 
