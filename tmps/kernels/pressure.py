@@ -275,6 +275,28 @@ def wall_gradient(u, n, rho_dt, rho_g):
     return rho_dt * u.dot(n) * n + (rho_g - rho_g.dot(n) * n)
 
 
+@ti.func
+def solid_sums(pos, kind, start, nbr, i, re, wk: ti.template(), c_lap):
+    """Over i's wall and dummy neighbours within re: (sum x_ij w_ij / r_ij, the direction toward
+    them; sum w_ij; sum over the wall neighbours alone of c_lap w_ij x_ij in f64), one walk
+    (``wall_normals``, ``wall_neumann_rhs``)."""
+    toward = ti.Vector([0.0, 0.0])
+    wsum = 0.0
+    moment = ti.Vector([0.0, 0.0], dt=ti.f64)
+    for k in range(start[i], start[i + 1]):
+        j = nbr[k]
+        if kind[j] == WALL or kind[j] == DUMMY:
+            x_ij = pos[j] - pos[i]
+            r_ij = x_ij.norm()
+            if r_ij < re and r_ij > 0.0:
+                w_ij = w(r_ij, re, wk)
+                toward += x_ij * w_ij / r_ij
+                wsum += w_ij
+                if kind[j] == WALL:
+                    moment += c_lap * ti.cast(w_ij, ti.f64) * ti.cast(x_ij, ti.f64)
+    return toward, wsum, moment
+
+
 @kernel
 def wall_normals(pos: ti.template(), kind: ti.template(), start: ti.template(), nbr: ti.template(), re: float,
                  wk: ti.template(), n_w: ti.template()):
@@ -284,16 +306,8 @@ def wall_normals(pos: ti.template(), kind: ti.template(), start: ti.template(), 
     for i in pos:
         nv = ti.Vector([0.0, 0.0])
         if kind[i] == WALL:
-            wsum = 0.0
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                if kind[j] == WALL or kind[j] == DUMMY:
-                    x_ij = pos[j] - pos[i]
-                    r_ij = x_ij.norm()
-                    if r_ij < re and r_ij > 0.0:
-                        w_ij = w(r_ij, re, wk)
-                        nv -= x_ij * w_ij / r_ij
-                        wsum += w_ij
+            toward, wsum, _ = solid_sums(pos, kind, start, nbr, i, re, wk, 0.0)
+            nv = -toward
             # sides that cancel leave round-off, whose direction would differ from one list order to
             # the next: below 1e-6 of the weight sum there is no face and no normal
             if nv.norm() > 1.0e-6 * wsum:
@@ -335,17 +349,8 @@ def wall_neumann_rhs(pos: ti.template(), vel: ti.template(), kind: ti.template()
         nv = ti.Vector([0.0, 0.0])
         gp = ti.Vector([0.0, 0.0])
         if kind[i] == FLUID:
-            moment = ti.Vector([0.0, 0.0], dt=ti.f64)  # sum over wall neighbours of c w_ij x_ij (m)
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                if kind[j] == WALL or kind[j] == DUMMY:
-                    x_ij = pos[j] - pos[i]
-                    r_ij = x_ij.norm()
-                    if r_ij < re and r_ij > 0.0:
-                        w_ij = w(r_ij, re, wk)
-                        nv += x_ij * w_ij / r_ij
-                        if kind[j] == WALL:
-                            moment += c_lap * ti.cast(w_ij, ti.f64) * ti.cast(x_ij, ti.f64)
+            # nv: toward i's wall and dummy neighbours; moment: sum over wall neighbours of c w_ij x_ij (m)
+            nv, _, moment = solid_sums(pos, kind, start, nbr, i, re, wk, c_lap)
             if nv.norm() > 0.0:
                 nv = nv / nv.norm()
             gp = wall_gradient(vel[i], nv, rho_dt, rho_g)
