@@ -16,10 +16,11 @@ NAME = "slosh"
 
 # -- Parameters
 PARAMETERS = {
-    # the smooth scheme (the weight 1 - r^2/re^2 in every stage, tmps/schemes.py): with the classic
-    # re/r - 1 the sum gradient holds the small tilt like a soft solid (four zero crossings, then
-    # 0.2-0.8 mm off level); with it the surface keeps sloshing at 0.39 s
-    **common(t_end=1.0, l0=2e-3, scheme="smooth"),
+    # the soft scheme (the sum gradient on a bounded pair factor, tmps/schemes.py): the surface
+    # keeps sloshing at the first mode, its amplitude decaying at 0.36 1/s, where the smooth
+    # weight's stiffer particle lattice damped it at 1.0 1/s and the classic re/r - 1 held the
+    # tilt like a soft solid (benchmarks/results/scheme/targets_soft.md)
+    **common(t_end=1.0, l0=2e-3, scheme="soft"),
     "width": Param(0.10, "m", "tank inner width", (0.01, 5.0)),
     "depth": Param(0.04, "m", "mean water depth", (0.005, 5.0)),
     "tilt": Param(0.005, "m", "surface height difference between the walls at t = 0", (0.0, 0.1)),

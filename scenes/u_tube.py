@@ -41,12 +41,12 @@ NAME = "u_tube"
 
 # -- Parameters ---------------------------------------------------------------
 PARAMETERS = {
-    # the smooth scheme (spp surface, sum gradient, the weight 1 - r^2/re^2 in every stage;
-    # tmps/schemes.py): with the classic re/r - 1 in the sum gradient the column stops after half a
-    # swing, 5 mm off level, at l0 = 2 and 1 mm alike (a yield stress of the order of 0.1 p); with it
-    # the column swings at 0.999 times the textbook period at the ci preset and decays like the
-    # paper's model (1.85 against 1.87 1/s) (benchmarks/results/free_surface/FINDINGS_slow_flows.md)
-    **common(t_end=1.5, l0=1.0e-3, snapshot_every=0.01, series_every=2.0e-3, scheme="smooth"),
+    # the soft scheme (tmps/schemes.py: the sum gradient on a bounded pair factor, a 20 Pa
+    # regulariser, Neumann walls): at 1 mm the column swings at 0.984 times the textbook period
+    # and decays at 0.56 1/s, where the smooth weight damped at 1.86 1/s and the classic re/r - 1
+    # stops it after half a swing (benchmarks/results/scheme/targets_soft.md); the vessels presets
+    # keep the smooth scheme, which settles them within 0.4 mm of volume conservation
+    **common(t_end=1.5, l0=1.0e-3, snapshot_every=0.01, series_every=2.0e-3, scheme="soft"),
     "width": Param(0.012, "m", "channel width w (the left leg and the bottom section)", (0.002, 1.0)),
     "width_right": Param(0.0, "m", "width of the right leg; 0 = width (a U-tube); wider: communicating vessels",
                          (0.0, 1.0)),
@@ -59,8 +59,9 @@ PARAMETERS = {
 PRESETS = {
     "ci": {"l0": 2.0e-3, "width": 0.016, "t_end": 0.8},
     # communicating vessels: a narrow and a wide leg settle to the level volume conservation gives
-    "vessels": {"width_right": 0.036, "span": 0.08, "t_end": 3.0},
-    "vessels_ci": {"l0": 2.0e-3, "width": 0.016, "width_right": 0.040, "span": 0.09, "t_end": 2.0},
+    "vessels": {"width_right": 0.036, "span": 0.08, "t_end": 3.0, "scheme": "smooth"},
+    "vessels_ci": {"l0": 2.0e-3, "width": 0.016, "width_right": 0.040, "span": 0.09, "t_end": 2.0,
+                   "scheme": "smooth"},
 }
 
 

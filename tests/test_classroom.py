@@ -40,9 +40,10 @@ def u_tube(scenes_dir):
 
 
 def test_u_tube_swings_at_the_rigid_column_period(u_tube):
-    """T = 2 pi sqrt(L / 2g).  Measured at the ci preset (l0 = 2 mm, w = 16 mm, 0.8 s):
-    0.999 times it (the paper's model: 1.016); the limit 8 % leaves room for what the rigid
-    column leaves out (the corners, the entry of the bottom section)."""
+    """T = 2 pi sqrt(L / 2g).  Measured at the ci preset (l0 = 2 mm, w = 16 mm, 0.8 s, the
+    scene's soft scheme): 0.980 times it (the smooth scheme: 0.999; the paper's model: 1.016);
+    the limit 8 % leaves room for what the rigid column leaves out (the corners, the entry of
+    the bottom section)."""
     scene, s = u_tube
     d = s["level_difference"]
     crossings = np.count_nonzero(np.sign(d[1:]) != np.sign(d[:-1]))
@@ -53,9 +54,10 @@ def test_u_tube_swings_at_the_rigid_column_period(u_tube):
 
 @pytest.fixture(scope="module")
 def u_tube_smooth_gradient(scenes_dir):
-    """The project's default model (spp, sum, re/r - 1) with only the gradient's own weight
-    changed to 1 - r^2/re^2 (``gradient_weight = paper``)."""
-    scene = load_scene(scenes_dir / "u_tube.py", preset="ci", overrides={"weight": "classic"})
+    """The classic scheme (spp, sum, re/r - 1) with only the gradient's own weight changed to
+    1 - r^2/re^2 (``gradient_weight = paper``)."""
+    scene = load_scene(scenes_dir / "u_tube.py", preset="ci",
+                       overrides={"scheme": "classic", "gradient_weight": "paper"})
     return scene, run_series(scene)
 
 
@@ -72,8 +74,8 @@ def test_u_tube_swings_with_the_sum_gradient_once_its_weight_is_smooth(u_tube_sm
 
 
 def test_u_tube_swing_decays_but_keeps_most_of_its_amplitude_over_a_period(u_tube):
-    """Measured decay rate 1.85 1/s at the ci preset (the paper's model: 1.87; the
-    Stokes-layer estimate is 0.15 1/s: the particle model damps harder); within one period
+    """Measured decay rate 0.67 1/s at the ci preset (the smooth scheme: 1.85; the paper's
+    model: 1.87; the Stokes-layer estimate is 0.15 1/s: the particle model damps harder); within one period
     (0.57 s) the amplitude falls by less than 2/3, so the test fails for an over-damped or a
     growing swing."""
     scene, s = u_tube
@@ -84,8 +86,8 @@ def test_u_tube_swing_decays_but_keeps_most_of_its_amplitude_over_a_period(u_tub
 
 def test_slosh_surface_keeps_sloshing_at_the_first_linear_mode_period(scenes_dir):
     """scenes/slosh.py (the README's worked example, l0 = 2 mm, 1 s, a 5 mm tilt):
-    omega^2 = g k tanh(k H).  Measured: 5 zero crossings, period 0.3870 s against 0.3882 s
-    (-0.3 %).  With re/r - 1 in the sum gradient the tilt freezes after 0.6 s (4 crossings,
+    omega^2 = g k tanh(k H).  Measured (the soft scheme): 5 zero crossings, period 0.3762 s
+    against 0.3882 s (-3.1 %; the smooth scheme: 0.3870 s, -0.3 %, decaying three times as fast).  With re/r - 1 in the sum gradient the tilt freezes after 0.6 s (4 crossings,
     then 0.2-0.8 mm off level; mean period -14 %), which fails both asserts.  Limit 5 %:
     the U-tube's rigid-column period is met within 2 % at this spacing; the rest is room
     for the level probes' reading of a surface only about 1.5 rows high."""

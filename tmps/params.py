@@ -120,7 +120,7 @@ COMMON: dict[str, Param] = {
                     choices=("paper", "classic")),
     "gradient_weight": Param("classic", "", "weight function of the pressure gradient alone (eq. 4): classic = "
                              "re/r - 1, paper = 1 - r^2/re^2; the other stages keep weight",
-                             choices=("paper", "classic")),
+                             choices=("paper", "classic", "wendland")),
     "gradient_stiffness": Param(0.0, "", "gradient = sum: share beta of the pair factor w / r^2 taken from the classic "
                                 "weight re/r - 1 (each share normalised by its own n0): the sum form's pair potential "
                                 "of strength p is then beta times as stiff as classic's (0 = the gradient_weight alone)",

@@ -29,6 +29,8 @@ scheme view):
                earlier hydrostatic, dam-break, draining-tank and droplet model.
     smooth     ``classic`` with the smooth weight 1 - r^2/re^2 in every stage:
                the U-tube and slosh model.
+    soft       regularised with a bounded pair factor in the gradient: the slow-flow
+               model of the U-tube and the slosh.
     regularised  the best candidate for tmps so far: the sum gradient on the smooth
                weight plus a regulariser of particle order that does not scale with
                the pressure, walls by the Neumann condition.  Not yet the default:
@@ -148,11 +150,33 @@ REGULARISED = Scheme(
     l0 = 4 mm; the elliptic drop of water (R = 10 l0) gains amplitude; at the paper's
     spacing the pipe throws 5 particles out of its top by 0.4 s.  So it is not the default.""")
 
+SOFT = Scheme(
+    "soft", "regularised with the bounded Wendland pair factor in the gradient (the slow-flow model)",
+    {**REGULARISED.switches, "gradient_weight": "wendland"},
+    doc="""
+    ``regularised`` with the pressure gradient's weight w = q^2 (1 - q)^3 (its pair factor
+    w / r^2 = (1 - q)^3 / re^2 is SPH's Wendland C2 gradient; kernels/weight.py).  Why: the
+    sum gradient's pair potential of strength p is, with a singular pair factor (1/r^2 for
+    the smooth weight, re/r^3 for the classic one), a stiff elastic lattice; a slow flow
+    shears that lattice and loses its energy to it.  Evidence: the slosh's decay is the same
+    0.65-1.0 1/s with nu = 0, nu = 1e-5, half the step or half the spacing, and falls to
+    0.36 1/s with the bounded pair factor alone; the classic weight's stiffer lattice decays
+    at 1.6 1/s (benchmarks/results/scheme/FINDINGS_candidates.md, third pass).
+    Conserves: momentum, as regularised.
+    Checked on: the U-tube at 1 mm (5 crossings in 1.5 s, period -1.6 %, decay 0.56 1/s,
+    every target of the scheme issue met) and the slosh (16 crossings in 3 s, decay
+    0.36 1/s, period -2.8 %): targets_soft.md.
+    Known to fail: the still tank convects (8 mm/s by 5 s, growing from 1.5 s); with a
+    regulariser cap of 30 Pa in place of 20 the still tank holds (4.1 mm/s) but the draining
+    tank collapses (0.21 s), the vessels settle 2.8 mm off and the pipe's column pressure
+    noise is 30 Pa.  So it is the model of the slow-flow scenes (u_tube, slosh), not the
+    default.""")
+
 # the default: the classic bundle, until a candidate (``regularised`` is the best so far) is at least as good as
 # each scene's earlier model on every row of the scheme issue's table (benchmarks/results/scheme/)
 TMPS = Scheme("tmps", "the default of every scene: " + CLASSIC.summary, _CLASSIC, doc=CLASSIC.doc)
 
-SCHEMES: dict[str, Scheme] = {s.name: s for s in (TMPS, PAPER2004, CLASSIC, SMOOTH, REGULARISED)}
+SCHEMES: dict[str, Scheme] = {s.name: s for s in (TMPS, PAPER2004, CLASSIC, SMOOTH, REGULARISED, SOFT)}
 DEFAULT = "tmps"
 
 

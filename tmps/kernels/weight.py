@@ -1,7 +1,15 @@
 """Weight functions and the lattice constants n0 and lambda.
 
-paper   w(r) = 1 - r^2/re^2        for r < re   (paper eq. 1)
-classic w(r) = re/r - 1            for r < re   (Koshizuka and Oka 1996)
+paper    w(r) = 1 - r^2/re^2        for r < re   (paper eq. 1)
+classic  w(r) = re/r - 1            for r < re   (Koshizuka and Oka 1996)
+wendland w(r) = q^2 (1 - q)^3, q = r/re, for r < re: the pressure gradient's weight only
+         (``gradient_weight``).  Its pair factor w / r^2 = (1 - q)^3 / re^2 is bounded, and is
+         SPH's gradient of the Wendland C2 kernel, -W'(r) / r = 20 (1 - q)^3 / re^2 for
+         W = (1 - q)^4 (1 + 4q) (Wendland 1995), under the MPS normalisation d / n0.  Why: the
+         sum gradient carries a pair potential of strength p (``kernels/correction.py``), and
+         with the singular pair factors of the other two weights (re/r^3 and 1/r^2 at short
+         range) that potential is a stiff elastic lattice whose shear and slip damp slow flows;
+         bounded, it is soft (benchmarks/results/scheme/FINDINGS_candidates.md, third pass).
 
 n0 (paper eq. 2) and lambda (paper eq. 5) are taken from an interior particle
 of the perfect initial lattice, once per interaction radius, on the host.
@@ -15,7 +23,7 @@ import taichi as ti
 
 from .. import geometry
 
-WEIGHTS = {"paper": 0, "classic": 1}
+WEIGHTS = {"paper": 0, "classic": 1, "wendland": 2}
 
 
 @ti.func
@@ -34,6 +42,9 @@ def w(r, re, wk: ti.template()):
     if ti.static(wk == 0):
         if r > 0.0 and r < re:
             out = 1.0 - (r * r) / (re * re)
+    elif ti.static(wk == 2):
+        if r > 0.0 and r < re:
+            out = (r / re) ** 2 * (1.0 - r / re) ** 3
     else:
         out = ti.select((r > 0.0) & (r < re), re / ti.select(r > 0.0, r, re) - 1.0, 0.0)
     return out
@@ -51,6 +62,9 @@ def w_over_r2(r2, re, wk: ti.template()):
     val = 0.0
     if ti.static(wk == 0):
         val = 1.0 / r2s - 1.0 / (re * re)
+    elif ti.static(wk == 2):
+        qq = 1.0 - ti.sqrt(r2s) / re
+        val = qq * qq * qq / (re * re)
     else:
         q = 1.0 / ti.sqrt(r2s)
         val = (re * q - 1.0) * q * q
@@ -66,6 +80,8 @@ def w_host(r: np.ndarray, re: float, weight: str) -> np.ndarray:
         out[m] = 1.0 - r[m] ** 2 / re**2
     elif weight == "classic":
         out[m] = re / r[m] - 1.0
+    elif weight == "wendland":
+        out[m] = (r[m] / re) ** 2 * (1.0 - r[m] / re) ** 3
     else:
         raise ValueError(f"weight {weight!r} is not one of {tuple(WEIGHTS)}")
     return out
