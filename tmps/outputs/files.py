@@ -6,10 +6,18 @@ created if missing.  ``atomic_write_bytes`` (and the text, json and npz
 writers built on it) also fsyncs the file before the rename; ``atomic_path``
 does not, so what its writer wrote survives a killed process but not
 necessarily a power loss.  Neither fsyncs the folder.
+
+A write the file system refuses (a full disk, a read-only or missing folder, a
+path through a file) raises ``tmps.errors.OutputError``, naming the file, the
+operating system's reason and what to do; the previous version of the file, if
+any, is left as it was and no temporary file stays behind.  Every output of
+tmps goes through here, so this is the one place that turns an ``OSError`` of
+a write into that message.
 """
 
 from __future__ import annotations
 
+import errno
 import io
 import json
 import os
@@ -21,23 +29,70 @@ from typing import Iterator
 
 import numpy as np
 
+from ..errors import OutputError
+
+
+def make_dir(path: str | os.PathLike) -> Path:
+    """Create the folder ``path`` (and its parents) if missing; OutputError where it cannot be."""
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except FileExistsError as e:  # a file of that name
+        raise OutputError(path, OSError(errno.EEXIST, e.strerror or "File exists")) from None
+    except OSError as e:
+        raise OutputError(path, e) from None
+    return path
+
+
+def check_writable(folder: str | os.PathLike) -> None:
+    """Create ``folder`` and write and remove a small file in it: OutputError where the
+    file system refuses (before a run spends time on work it could not keep)."""
+    folder = make_dir(folder)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".tmps_probe_", dir=folder)
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as e:
+        raise OutputError(folder, e) from None
+
+
+def _commit(tmp: str, path: Path) -> None:
+    """Make the complete temporary file ``tmp`` the file ``path`` (readable like open() makes files)."""
+    os.chmod(tmp, 0o644)  # mkstemp makes 0o600
+    os.replace(tmp, path)
+
+
+def _is_ours(e: OSError, *names) -> bool:
+    """True when ``e`` is about one of the files this write makes (or names no file)."""
+    return e.filename is None or str(e.filename) in {str(n) for n in names}
+
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=path.parent)
+    make_dir(path.parent)
+    tmp = None
     try:
+        fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=path.parent)
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp makes 0o600; outputs are readable like open() would make them
-        os.replace(tmp, path)
+        _commit(tmp, path)
+    except OSError as e:
+        _remove(tmp)
+        raise OutputError(path, e) from None
     except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        _remove(tmp)
         raise
+
+
+def _remove(tmp: str | None) -> None:
+    if tmp is not None and os.path.exists(tmp):
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
 
 
 @contextmanager
@@ -45,18 +100,26 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary path beside ``path`` (same suffix); on success it replaces ``path``.
 
     For writers that want a file name (images, videos): readers never see a
-    half-written file."""
+    half-written file.  An ``OSError`` of the writer about that file (or about no
+    file) becomes an OutputError naming ``path``."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp_", suffix=path.suffix)
-    os.close(fd)
+    make_dir(path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp_", suffix=path.suffix)
+        os.close(fd)
+    except OSError as e:
+        raise OutputError(path, e) from None
     try:
         yield Path(tmp)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
+        _commit(tmp, path)
+    except OutputError:
+        raise
+    except OSError as e:
+        if not _is_ours(e, tmp, path):
+            raise
+        raise OutputError(path, e) from None
     finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        _remove(tmp)
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:
