@@ -7,5 +7,6 @@ Data flows one way: a scene (numpy, host) -> particle state (Taichi fields)
 __version__ = "0.1.0"
 
 from .api import Picture, Run, load, run  # noqa: E402  (the Python API; imports nothing heavy)
+from .errors import OutputError, RunFileError, RunFileMissing  # noqa: E402
 
-__all__ = ["Picture", "Run", "load", "run", "__version__"]
+__all__ = ["Picture", "Run", "load", "run", "OutputError", "RunFileError", "RunFileMissing", "__version__"]

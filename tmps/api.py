@@ -21,17 +21,24 @@ precision and thread count.  The default ``threads = 1`` pins the process to
 one core (``backend.pin_to_one_core``), and a notebook's kernel stays pinned
 after the run; pass ``threads=0`` to use every core instead.
 
+A run folder's file that is damaged or missing (the manifest, series.csv, a
+snapshot) raises ``tmps.RunFileError`` (a ``ValueError``; ``tmps.RunFileMissing``,
+also a ``FileNotFoundError``, where it is absent) whose message names the file
+and what is wrong with it.  A write the file system refuses raises
+``tmps.OutputError`` (an ``OSError``) naming the file, the reason and what to do.
+
 Nothing here needs Jupyter: ``Run`` and ``Picture`` define ``_repr_png_``,
 which notebooks call when they display an object.
 """
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any, Iterator
 
 import numpy as np
+
+from .errors import RunFileMissing
 
 
 class Picture:
@@ -61,7 +68,7 @@ class Run:
     def __init__(self, run_dir):
         self.dir = Path(run_dir)
         if not (self.dir / "manifest.json").is_file():
-            raise FileNotFoundError(f"{self.dir} is not a run folder (no manifest.json)")
+            raise RunFileMissing(f"{self.dir} is not a run folder (no manifest.json)")
 
     def __repr__(self) -> str:
         m = self.manifest
@@ -72,7 +79,9 @@ class Run:
     @property
     def manifest(self) -> dict:
         """manifest.json as a dict (read each time: a run in progress updates it)."""
-        return json.loads((self.dir / "manifest.json").read_text())
+        from .manifest import read_manifest
+
+        return read_manifest(self.dir / "manifest.json")
 
     @property
     def series(self) -> dict[str, np.ndarray]:
@@ -98,7 +107,7 @@ class Run:
 
         files = self.snapshot_files()
         if not files:
-            raise ValueError(f"{self.dir} has no snapshots")
+            raise RunFileMissing(f"{self.dir} has no snapshots (snapshots/snap_*.npz)")
         return load_snapshot(files[int(np.argmin(np.abs(self.times() - float(t))))])
 
     def __iter__(self) -> Iterator[dict[str, Any]]:
@@ -214,5 +223,6 @@ def run(scene, out=None, *, preset: str | None = None, force: bool = False, prog
 
 
 def load(run_dir) -> Run:
-    """Open a run folder (finished or in progress)."""
+    """Open a run folder (finished or in progress); a folder without manifest.json raises
+    ``RunFileMissing``, and reading a damaged file later ``RunFileError``."""
     return Run(run_dir)

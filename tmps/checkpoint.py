@@ -12,11 +12,16 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import RunFileError, RunFileMissing
 from .outputs.files import atomic_savez
 
 
-class CheckpointError(ValueError):
+class CheckpointError(RunFileError):
     """A checkpoint is missing, damaged or from another scene."""
+
+
+class MissingCheckpoint(CheckpointError, RunFileMissing):
+    """The run folder has no checkpoint."""
 
 
 def save(path: Path, solver, clock, schedules, *, frames: int, wall_s: float) -> None:
@@ -28,7 +33,8 @@ def save(path: Path, solver, clock, schedules, *, frames: int, wall_s: float) ->
 def load(path: Path) -> dict:
     """The checkpoint's arrays; CheckpointError names what is wrong."""
     if not path.exists():
-        raise CheckpointError(f"no checkpoint to resume from: {path}")
+        raise MissingCheckpoint(f"no checkpoint to resume from: {path} is missing "
+                                "(a run writes one every --checkpoint-every s and when it stops)")
     try:
         with np.load(path, allow_pickle=False) as z:
             return {k: z[k] for k in z.files}

@@ -3,13 +3,27 @@ at the end and whenever the status changes."""
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from . import __version__, backend, schemes
+from .errors import RunFileError, damaged
 from .outputs.files import atomic_write_json
+
+
+def read_manifest(path: str | Path) -> dict:
+    """``manifest.json`` as a dict; RunFileError (RunFileMissing where absent) names what is wrong."""
+    path = Path(path)
+    try:
+        man = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as e:  # missing, unreadable, cut short, not JSON or not UTF-8
+        raise damaged(path, "the manifest", e) from None
+    if not isinstance(man, dict):
+        raise RunFileError(f"the manifest {path} is damaged (a JSON {type(man).__name__}, not an object)")
+    return man
 
 
 def write_manifest(path: Path, scene, solver, *, status: str, reason: str, steps: int, t: float, wall_s: float,

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import RunFileError, damaged
 from .files import atomic_write_text
 
 
@@ -53,10 +54,13 @@ class SeriesWriter:
         """Continue an existing file (resume): keep its header and the rows with t <= keep_until (s)."""
         if not self.path.exists():
             return
-        text = self.path.read_text().splitlines()
-        self.columns = text[0].split(",")
-        t_col = self.columns.index("t")
-        self.lines = [line for line in text[1:] if line and float(line.split(",")[t_col]) <= keep_until + 1e-12]
+        try:
+            text = self.path.read_text(encoding="utf-8").splitlines()
+            self.columns = text[0].split(",")
+            t_col = self.columns.index("t")
+            self.lines = [line for line in text[1:] if line and float(line.split(",")[t_col]) <= keep_until + 1e-12]
+        except (OSError, ValueError, IndexError) as e:  # unreadable, empty, no t column, a cut row
+            raise damaged(self.path, "the series", e) from None
 
 
 def _fmt(v) -> str:
@@ -70,13 +74,17 @@ def _fmt(v) -> str:
 def read_series(path: str | Path) -> dict[str, np.ndarray]:
     """Read a solver ``series.csv`` into ``{column name: float array}`` using the header row for names.
 
-    Non-numeric cells become NaN; a header-only file gives empty arrays.
+    Non-numeric cells become NaN; a header-only file gives empty arrays.  A missing,
+    unreadable or empty file raises ``tmps.errors.RunFileError`` naming it.
     """
     path = Path(path)
-    with open(path, encoding="utf-8") as fh:
-        lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
+    try:
+        with open(path, encoding="utf-8") as fh:
+            lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
+    except (OSError, ValueError) as e:  # missing, unreadable, not UTF-8
+        raise damaged(path, "the series", e) from None
     if not lines:
-        raise ValueError(f"{path}: empty csv")
+        raise RunFileError(f"the series {path} is damaged (an empty csv: no header row)")
     names = [c.strip() for c in lines[0].strip().split(",")]
     rows = [_parse_floats(ln.strip().split(","), len(names)) for ln in lines[1:]]
     data = np.array(rows, dtype=float).reshape(len(rows), len(names))

@@ -11,9 +11,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import zipfile
+
 import numpy as np
 
+from ..errors import RunFileError, damaged
 from .files import atomic_savez
+
+# what np.load raises on a file that is cut short, overwritten or not an npz
+DAMAGED_NPZ = (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zipfile.LargeZipFile)
 
 
 # the particle-state arrays of a snapshot (ParticleState.host() returns exactly these)
@@ -42,6 +48,21 @@ def list_snapshots(run_dir: str | Path) -> list[Path]:
 
 
 def load_snapshot(path: str | Path) -> dict[str, np.ndarray]:
-    """All arrays of one snapshot file, loaded into memory."""
-    with np.load(path) as z:
-        return {k: z[k] for k in z.files}
+    """All arrays of one snapshot file, loaded into memory; RunFileError names a damaged or missing one."""
+    try:
+        with np.load(path) as z:
+            return {k: z[k] for k in z.files}
+    except DAMAGED_NPZ as e:
+        raise damaged(path, "the snapshot", e) from None
+
+
+def snapshot_time(path: str | Path) -> float:
+    """The simulated time ``t`` (s) of one snapshot, reading only that array; RunFileError as ``load_snapshot``."""
+    try:
+        with np.load(path) as z:
+            return float(z["t"])
+    except DAMAGED_NPZ as e:
+        raise damaged(path, "the snapshot", e) from None
+
+
+__all__ = ["STATE_ARRAYS", "SnapshotWriter", "list_snapshots", "load_snapshot", "snapshot_time", "RunFileError"]

@@ -41,7 +41,11 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from ..errors import damaged
 from .files import atomic_write_bytes
+
+# what parsing a cut-short, overwritten or foreign file raises (binascii.Error is a ValueError)
+_DAMAGED = (OSError, ET.ParseError, ValueError, TypeError, AttributeError, KeyError)
 
 __all__ = ["write_vtu", "read_vtu", "PvdWriter", "read_pvd", "VTK_VERTEX"]
 
@@ -196,6 +200,14 @@ def _decode_data_array(el: ET.Element, header_dtype: np.dtype) -> np.ndarray:
 
 
 def read_vtu(path: PathLike) -> dict[str, np.ndarray]:
+    """``_read_vtu``; a missing or damaged file raises ``tmps.errors.RunFileError`` naming it."""
+    try:
+        return _read_vtu(path)
+    except _DAMAGED as e:
+        raise damaged(path, "the ParaView piece", e) from None
+
+
+def _read_vtu(path: PathLike) -> dict[str, np.ndarray]:
     """Read a .vtu written by ``write_vtu`` into a dict of numpy arrays.
 
     Minimal parser (xml.etree + base64 + numpy) of exactly that layout: one
@@ -248,6 +260,14 @@ def read_vtu(path: PathLike) -> dict[str, np.ndarray]:
 # .pvd
 # --------------------------------------------------------------------------
 def read_pvd(path: PathLike) -> list[tuple[float, str]]:
+    """``_read_pvd``; a missing or damaged file raises ``tmps.errors.RunFileError`` naming it."""
+    try:
+        return _read_pvd(path)
+    except _DAMAGED as e:
+        raise damaged(path, "the ParaView collection", e) from None
+
+
+def _read_pvd(path: PathLike) -> list[tuple[float, str]]:
     """Read a .pvd collection; return ``[(t, filename), ...]`` in file order.
 
     ``t`` is the ``timestep`` attribute (s, as float); ``filename`` is the
