@@ -157,3 +157,6 @@ def check_scene(scene: Scene) -> None:
     if np.any(fluid[:, 0] < d.x0) or np.any(fluid[:, 0] > d.x1) or np.any(fluid[:, 1] < d.y0) \
             or np.any(fluid[:, 1] > d.y1):
         raise GeometryError("fluid particles start outside the scene's domain")
+    from .sanity import check_resolution
+
+    check_resolution(scene)
