@@ -5,7 +5,9 @@
     tmps params SCENE.py      list a scene's parameters, defaults, units and ranges
 
 All values are SI (metres, seconds).  Parameters are checked before any
-Taichi kernel compiles.
+Taichi kernel compiles.  A write the file system refuses (``OutputError``) or a
+damaged or missing run file (``RunFileError``) ends any command in one line on
+stderr and a non-zero exit, never a traceback.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from .errors import OutputError, RunFileError
 from .params import ParameterError, parse_assignments
 
 
@@ -75,25 +78,51 @@ def cmd_run(args) -> int:
         print(f"tmps run: --out {out} is an existing file, not a folder; choose a folder path", file=sys.stderr)
         return 2
     from .backend import BackendError
+    from .runner import check_out_dir
 
+    try:
+        if not args.resume:
+            check_out_dir(out, args.force)  # nothing compiles for a folder that cannot take the outputs
+    except OutputError as e:
+        print(f"tmps run: {e} (--out {out})", file=sys.stderr)
+        return 2
+    except RunDirExists as e:
+        print(f"tmps run: {e}", file=sys.stderr)
+        return 2
     try:
         res = run(scene, out, force=args.force, resume=bool(args.resume), arch=args.arch,
                   progress=not args.quiet, frames_every=args.frames_every, vtk=args.vtk,
                   checkpoint_every=args.checkpoint_every, gui=args.gui)
+    except OutputError as e:
+        print(("" if args.quiet else "\n") + f"tmps run: {e}, then {_resume_hint(out, args.scene)}",
+              file=sys.stderr)
+        return 1
     except (RunDirExists, BackendError, FileNotFoundError, ValueError, RuntimeError) as e:
         print(f"tmps run: {e}", file=sys.stderr)
         return 2
     c = scene.particles.counts()
-    print(f"{res.status}: {scene.name}, {c['fluid']} fluid + {c['wall']} wall + {c['dummy']} dummy particles, "
+    status = "preview" if scene.t_end == 0 and res.status == "finished" else res.status
+    print(f"{status}: {scene.name}, {c['fluid']} fluid + {c['wall']} wall + {c['dummy']} dummy particles, "
           f"{res.steps} steps to t = {res.t:.4f} s in {res.wall_s:.1f} s -> {out}")
-    if not args.no_render:
-        _render_at_end(out, args.quiet)
-    return 0 if res.status == "finished" else 1
+    rendered = args.no_render or _render_at_end(out, args.quiet)
+    return 0 if res.status == "finished" and rendered else 1
 
 
-def _render_at_end(out: Path, quiet: bool) -> None:
+def _resume_hint(out: Path, scene_path: str) -> str:
+    """What continues a run stopped by a refused write: --resume from its last checkpoint, if any."""
+    from . import checkpoint
+
+    try:
+        t = float(checkpoint.load(out / "checkpoint" / "state.npz")["t"])
+    except RunFileError:
+        return f"run it again (it wrote no checkpoint to resume from; --force replaces what it wrote in {out})"
+    return (f"'tmps run {scene_path} --resume {out}' continues from its last checkpoint (t = {t:.6g} s); "
+            "every file it completed is kept")
+
+
+def _render_at_end(out: Path, quiet: bool) -> bool:
     """The pictures of a run (``render.command.render_run``), timed; a failure to render
-    is reported and leaves the run's data as it is."""
+    is reported in one line, leaves the run's data as it is and returns False."""
     import contextlib
     import io
     import time
@@ -106,29 +135,33 @@ def _render_at_end(out: Path, quiet: bool) -> None:
         rc, written = render_run(out)
     took = time.monotonic() - t0
     if rc != 0:
-        print(f"tmps run: rendering failed (the run's data is kept): {err.getvalue().strip()[-300:]}",
-              file=sys.stderr)
-        return
+        last = (err.getvalue().strip().splitlines() or [""])[-1]
+        print(f"tmps run: rendering failed (the run's data is kept): {last[-300:]}", file=sys.stderr)
+        return False
     names = ", ".join(str(w.relative_to(out)) + ("/" if w.is_dir() else "") for w in written)
     print(f"rendered in {took:.1f} s: {names} in {out} (tmps render {out} --help for other views; "
           "--no-render skips this)")
+    return True
 
 
 def _resume_overrides(run_dir: Path, given: dict, scene_path: str) -> dict | None:
     """A resumed run takes every parameter from the run's manifest; only t_end may change.
     The scene script must be the one that made the run."""
-    import json
-
     from .scene import load_module
+
+    from .manifest import read_manifest
 
     man = run_dir / "manifest.json"
     if not man.exists():
         print(f"tmps run: --resume {run_dir}: no manifest.json there", file=sys.stderr)
         return None
     try:
-        manifest = json.loads(man.read_text())
+        manifest = read_manifest(man)
         values, made_by = manifest["params"], manifest["scene"]
-    except (ValueError, KeyError, TypeError) as e:
+    except RunFileError as e:
+        print(f"tmps run: --resume {run_dir}: {e}", file=sys.stderr)
+        return None
+    except (KeyError, TypeError) as e:
         print(f"tmps run: --resume {run_dir}: manifest.json is damaged ({type(e).__name__}: {e})", file=sys.stderr)
         return None
     name = getattr(load_module(scene_path), "NAME", None)
@@ -198,7 +231,11 @@ def main(argv: list[str] | None = None) -> int:
         add_bench_arguments(bp)
         commands.update(render=render_command, bench=bench_command)
     args = parser.parse_args(argv)
-    return commands[args.command](args)
+    try:
+        return commands[args.command](args)
+    except (OutputError, RunFileError) as e:  # a refused write or a damaged run file: one line, never a traceback
+        print(f"tmps {args.command}: {e}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -16,6 +16,13 @@ A fatal health check, an exception, Ctrl-C or SIGTERM stops the run after the
 current step: it writes a final snapshot and a checkpoint, flushes the
 series, records status "failed" (or "interrupted") with the reason, and
 nothing written so far is lost.
+
+A write the file system refuses (``errors.OutputError``: a full disk, a folder
+that cannot be written) stops the run at once: no further output is tried
+except the series and the manifest (status "failed", the reason), every file
+completed so far is kept, and the OutputError is raised again.  The last
+checkpoint written before it is complete (writes are atomic), so ``--resume``
+continues from there, bit for bit, once the cause is gone.
 """
 
 from __future__ import annotations
@@ -28,14 +35,17 @@ from pathlib import Path
 
 from . import backend, checkpoint
 from .console import Progress, StopSignals
+from .errors import OutputError
 from .health import Health, SimulationError
 from .manifest import write_manifest
+from .outputs.files import check_writable
 from .outputs.recorder import Recorder
 from .scene import Scene
 from .timestep import Clock
 
 OUTPUT_NAMES = ("manifest.json", "series.csv", "snapshots", "checkpoint", "frames", "vtk", "plots",
                 "anim_pressure.mp4", "anim_velocity.mp4")
+PREVIEW = "geometry preview (t_end = 0): no step taken; the first snapshot and its frame"
 TIMED_FROM_STEP = 10  # stage_seconds count the steps after this one (the first ones compile kernels)
 
 
@@ -57,16 +67,22 @@ class RunResult:
     reason: str = ""
 
 
-def prepare_out_dir(out: Path, force: bool) -> None:
-    """Create ``out``; refuse to overwrite results unless ``force``."""
+def check_out_dir(out: Path, force: bool) -> list[str]:
+    """Refuse ``out`` where it holds results and not ``force`` (RunDirExists), or where the file
+    system refuses to write there (OutputError); creates it.  Returns the result names there."""
     existing = [n for n in OUTPUT_NAMES if (out / n).exists()]
     if existing and not force:
         raise RunDirExists(f"{out} already holds results ({', '.join(existing)}); "
                            "choose another --out, pass --force to replace them, or --resume to continue")
-    for n in existing:
+    check_writable(out)
+    return existing
+
+
+def prepare_out_dir(out: Path, force: bool) -> None:
+    """Create ``out``; refuse to overwrite results unless ``force`` (then remove them)."""
+    for n in check_out_dir(out, force):
         target = out / n
         shutil.rmtree(target) if target.is_dir() else target.unlink()
-    out.mkdir(parents=True, exist_ok=True)
 
 
 class Runner:
@@ -102,8 +118,10 @@ class Runner:
         self.solver.initialise()
         self.write_manifest("running")
 
-    def resume(self) -> None:
-        data = checkpoint.load(self.out / "checkpoint" / "state.npz")
+    def resume(self, data: dict | None = None) -> None:
+        """Continue from the checkpoint's arrays ``data`` (read from the run folder if not given)."""
+        if data is None:
+            data = checkpoint.load(self.out / "checkpoint" / "state.npz")
         self.outputs.frames, self.wall_before = checkpoint.restore(data, self.solver, self.clock,
                                                                    self.outputs.schedules)
         self.outputs.open(resume_t=self.clock.t)
@@ -141,35 +159,75 @@ class Runner:
                 status, reason = "interrupted", f"{e} {clock.where()}"
             except SimulationError as e:
                 status, reason = "failed", str(e)
+            except OutputError as e:
+                self.write_failed(e)
+                raise
             except Exception as e:  # keep outputs, record the reason, then re-raise
                 self.finish("failed", f"{type(e).__name__}: {e}")
                 raise
-        self.finish(status, reason)
+        try:
+            self.finish(status, reason)
+        except OutputError as e:
+            self.write_failed(e)
+            raise
         progress.show(clock.t, clock.step, final=True)
         return status, reason
 
     def finish(self, status: str, reason: str) -> None:
         """Final outputs.  An interrupted run writes no extra series row or snapshot
         (its checkpoint holds the state, and a resumed run then has exactly the
-        outputs of an uninterrupted one); a failed run writes both."""
+        outputs of an uninterrupted one); a failed run writes both.  A refused
+        write (OutputError) is left to ``write_failed``."""
         try:
             if status != "interrupted":
                 self.outputs.record(self.clock, self.wall_s, final=True)
             if status != "finished" or self.outputs.checkpoint_s.every > 0:
                 self.outputs.checkpoint(self.clock, self.wall_s())
-        finally:
+        except OutputError:
+            raise
+        except BaseException:
             self.outputs.flush()
             self.write_manifest(status, reason)
+            raise
+        self.outputs.flush()
+        self.write_manifest(status, reason)
+
+    def write_failed(self, e: OutputError) -> None:
+        """After a refused write: the series and the manifest (status "failed") where the
+        file system still takes them; no snapshot or checkpoint more (the last checkpoint
+        stays the one to resume from)."""
+        for write in (self.outputs.flush, lambda: self.write_manifest("failed", f"{e} {self.clock.where()}")):
+            try:
+                write()
+            except OutputError:
+                pass
 
 
 def run(scene: Scene, out: str | Path, *, force: bool = False, resume: bool = False, arch: str | None = None,
         progress: bool = True, frames_every: float = 0.0, vtk: bool = False,
         checkpoint_every: float = 0.0, gui: bool = False) -> RunResult:
-    """Simulate ``scene`` to its end time, writing outputs into ``out``."""
+    """Simulate ``scene`` to its end time, writing outputs into ``out``.  A folder that
+    holds results (without ``force``) or that cannot be written is refused before any
+    kernel compiles; a write refused during the run raises ``OutputError`` after
+    recording status "failed" (``Runner.write_failed``)."""
+    out = Path(out)
+    # refused before any kernel compiles: a folder that cannot take the outputs, a checkpoint that cannot be read
+    saved = checkpoint.load(out / "checkpoint" / "state.npz") if resume else check_out_dir(out, force)
+    from .sanity import suspect_settings
+
+    for line in suspect_settings(scene):
+        sys.stderr.write(f"tmps: warning: {line}\n")
+    if scene.t_end == 0:  # a geometry preview: the first snapshot and its pressure frame, no step
+        sys.stderr.write(f"tmps: t_end = 0: a geometry preview, no step is taken; it writes the first snapshot "
+                         f"and its frame into {out}\n")
+        frames_every = frames_every or 1.0
     r = Runner(scene, out, arch=arch, progress=progress, frames_every=frames_every, vtk=vtk,
                checkpoint_every=checkpoint_every, gui=gui)
-    r.resume() if resume else r.start(force)
+    r.resume(saved) if resume else r.start(force)
     status, reason = r.loop()
+    if scene.t_end == 0 and status == "finished":
+        reason = PREVIEW
+        r.write_manifest(status, reason)
     if status != "finished" and progress:
         sys.stderr.write(f"run {status}: {reason}\n")
     return RunResult(out=r.out, status=status, steps=r.clock.step, t=r.clock.t, wall_s=r.wall_s(), reason=reason)

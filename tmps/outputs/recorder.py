@@ -16,8 +16,9 @@ from pathlib import Path
 from .. import checkpoint
 from .. import observables as obs
 from ..schedule import EPS_T, Schedule
+from .files import make_dir
 from .series import SeriesWriter
-from .snapshots import SnapshotWriter, list_snapshots, load_snapshot
+from .snapshots import SnapshotWriter, list_snapshots, snapshot_time
 
 
 class Recorder:
@@ -45,12 +46,12 @@ class Recorder:
         if self.vtk:
             from .vtk import PvdWriter
 
-            (self.out / "vtk").mkdir(parents=True, exist_ok=True)
+            make_dir(self.out / "vtk")
             self.pvd = PvdWriter(self.out / "vtk" / "run.pvd", resume=resume_t is not None)
         if resume_t is not None:
             self.series.load_existing(keep_until=resume_t)
             for f in list_snapshots(self.out):
-                if float(load_snapshot(f)["t"]) > resume_t + EPS_T:
+                if snapshot_time(f) > resume_t + EPS_T:
                     f.unlink()
             self.snaps.index = len(list_snapshots(self.out))
             self.series_s.written_at = self.snapshot_s.written_at = resume_t
