@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
+import io
 import os
 import subprocess
 import sys
@@ -39,6 +39,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import RunFileError
+from .manifest import read_manifest
+from .outputs.files import atomic_path, atomic_write_text, make_dir
 from .outputs.series import read_series
 from .params import ParameterError, parse_assignments
 from .timing import STAGES
@@ -131,7 +134,10 @@ def run_one(scene: str, label: str, overrides: dict, t_end: str | None, out: Pat
     t0 = time.monotonic()
     proc = run_on_a_core(args, cores, capture_output=True, text=True)
     man_path = run_dir / "manifest.json"
-    man = json.loads(man_path.read_text()) if man_path.exists() else {"status": "failed", "reason": proc.stderr[-500:]}
+    try:
+        man = read_manifest(man_path)
+    except RunFileError as e:  # the run never started (refused) or its manifest is damaged
+        man = {"status": "failed", "reason": proc.stderr[-500:] if not man_path.exists() else str(e)}
     man["bench_wall_s"] = time.monotonic() - t0
     man["label"], man["run_dir"] = label, str(run_dir)
     return man
@@ -205,7 +211,7 @@ def bench(args) -> int:
         print(f"tmps bench: setting {label!r}: {e}", file=sys.stderr)
         return 2
     out = Path(args.out or Path("renders") / "bench" / mod.NAME)
-    out.mkdir(parents=True, exist_ok=True)
+    make_dir(out)
     single = args.jobs > 1
     with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         cores = core_queue(args.jobs) if single else None  # each concurrent run pinned to its own core
@@ -254,17 +260,18 @@ def write_table(rows: list[dict], out: Path) -> None:
     cols = []
     for r in rows:
         cols += [k for k in r if k not in cols]
-    with open(out / "bench.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=cols)
-        w.writeheader()
-        w.writerows(rows)
+    f = io.StringIO()
+    w = csv.DictWriter(f, fieldnames=cols)
+    w.writeheader()
+    w.writerows(rows)
+    atomic_write_text(out / "bench.csv", f.getvalue())
     show = ["setting", "fluid", "steps", "wall_s", "ms_per_step", "cg_iterations", "error", "peak_err", "peak_t_err"]
     show += [c for c in cols if c.startswith("ms_") and c != "ms_per_step" and any(r.get(c) for r in rows)]
     show = [c for c in show if c in cols]
     lines = ["| " + " | ".join(show) + " |", "|" + "---|" * len(show)]
     for r in rows:
         lines.append("| " + " | ".join(_fmt(r.get(c, "")) for c in show) + " |")
-    (out / "bench.md").write_text("\n".join(lines) + "\n")
+    atomic_write_text(out / "bench.md", "\n".join(lines) + "\n")
 
 
 def _fmt(v) -> str:
@@ -326,8 +333,11 @@ def plot_pareto(rows: list[dict], path: Path, against: list | None = None, point
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside the axes: it hides no point
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=110)
+    finally:
+        plt.close(fig)
 
 
 def compare_solvers(args) -> int:

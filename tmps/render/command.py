@@ -15,9 +15,11 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from ..errors import damaged
 from ..outputs.files import atomic_path
-from .data import (FLUID, every_indices, list_snapshots, load_manifest, load_snapshot, nearest_indices, read_series,
-                   run_l0, snapshot_times, view_domain)
+from ..outputs.snapshots import DAMAGED_NPZ
+from .data import (FLUID, every_indices, load_manifest, load_snapshot, nearest_indices, read_series,
+                   readable_snapshots, run_l0, snapshot_times, view_domain)
 from .frame import (FIELDS, LAYERS, MAX_DEFAULT_HEIGHT, MIN_PARTICLE_PX, FrameOptions, FrameRenderer, auto_speed_max,
                     frame_path)
 from .piv import piv_from_snapshot, write_piv_field
@@ -308,8 +310,11 @@ def _speed_range_over(paths: Sequence[Path]) -> tuple:
     """Return (0, round top fluid speed in m/s) over snapshot files, reading only their vel and kind arrays."""
     tops = []
     for p in paths:
-        with np.load(p) as z:
-            vel, kind = z["vel"], z["kind"]
+        try:
+            with np.load(p) as z:
+                vel, kind = z["vel"], z["kind"]
+        except DAMAGED_NPZ as e:
+            raise damaged(p, "the snapshot", e) from None
         fluid = kind == FLUID
         tops.append(auto_speed_max(np.hypot(vel[fluid, 0], vel[fluid, 1])))
     return 0.0, max(tops, default=auto_speed_max(np.zeros(0)))
@@ -512,8 +517,11 @@ def _run(args: argparse.Namespace) -> int:
     manifest = load_manifest(run_dir)
     if args.p_range is None:
         args.p_range = scene_p_range(manifest)
-    snaps = list_snapshots(run_dir)
-    times = snapshot_times(snaps)
+    snaps, times, damaged = readable_snapshots(run_dir)
+    for line in damaged:
+        _say(f"warning: skipping it: {line}")
+    if damaged and not snaps:
+        raise RenderError(f"no readable snapshot left in {run_dir / 'snapshots'}: all {len(damaged)} are damaged")
     plan = make_plan(args, times)
     check_overwrites(planned_files(plan, args), run_dir, args.overwrite)
     if plan.frame_indices or plan.sheet_times:
@@ -552,7 +560,7 @@ def render_run(run_dir: Path, extra: Sequence[str] = ()) -> tuple[int, list[Path
 
     jobs = str(max(1, min(2, os.cpu_count() or 1)))  # the run is over: both cores are free
     rc, args = render_argv(run_dir, [*RUN_RENDER, "--overwrite", "--jobs", jobs, *extra])
-    plan = make_plan(args, snapshot_times(list_snapshots(Path(run_dir))))
+    plan = make_plan(args, readable_snapshots(Path(run_dir))[1])
     written = [plan.frames_dir] + [v for vs in plan.videos.values() for v in vs] + [plan.plots_dir]
     return rc, [w for w in written if w.exists()]
 

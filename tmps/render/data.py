@@ -6,7 +6,6 @@ Everything here is plain numpy / json; nothing renders. Units are SI throughout
 
 from __future__ import annotations
 
-import json
 import re
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -16,6 +15,7 @@ import numpy as np
 from ..outputs.series import read_series  # noqa: F401  (re-exported for the render modules)
 from ..outputs.snapshots import list_snapshots  # noqa: F401
 from ..outputs.snapshots import load_snapshot as _load_snapshot
+from ..outputs.snapshots import snapshot_time  # noqa: F401  (RunFileError on a damaged snapshot)
 
 from ..kinds import DEACTIVATED, DUMMY, FLUID, WALL  # noqa: F401  (re-exported for the render modules)
 
@@ -23,23 +23,35 @@ Domain = tuple[tuple[float, float], tuple[float, float]]
 
 
 def load_manifest(run_dir: Path) -> dict:
-    """Return the parsed ``manifest.json`` of ``run_dir``, or ``{}`` when it is absent."""
+    """Return the parsed ``manifest.json`` of ``run_dir``, or ``{}`` when it is absent;
+    ``tmps.errors.RunFileError`` where it is damaged."""
     path = Path(run_dir) / "manifest.json"
     if not path.is_file():
         return {}
-    with open(path, encoding="utf-8") as fh:
-        return json.load(fh)
+    from ..manifest import read_manifest
 
-
-def snapshot_time(path: Path) -> float:
-    """Return the simulated time ``t`` (s) stored in one snapshot, reading only that array."""
-    with np.load(path) as z:
-        return float(z["t"])
+    return read_manifest(path)
 
 
 def snapshot_times(paths: Sequence[Path]) -> np.ndarray:
     """Return the simulated times (s) of ``paths`` as a float array, in the given order."""
     return np.array([snapshot_time(p) for p in paths], dtype=float)
+
+
+def readable_snapshots(run_dir: Path) -> tuple[list[Path], np.ndarray, list[str]]:
+    """The run's snapshot files whose time can be read, their times (s), and one line for each
+    damaged one (``tmps.errors.RunFileError``'s message), which is left out."""
+    from ..errors import RunFileError
+
+    kept, times, bad = [], [], []
+    for p in list_snapshots(run_dir):
+        try:
+            times.append(snapshot_time(p))
+        except RunFileError as e:
+            bad.append(str(e))
+            continue
+        kept.append(p)
+    return kept, np.array(times, dtype=float), bad
 
 
 def load_snapshot(path: Path) -> dict[str, np.ndarray]:
