@@ -129,6 +129,21 @@ def test_a_full_disk_before_any_checkpoint_says_to_run_again(tmp_path, capsys, m
     assert not (out / "checkpoint" / "state.npz").exists()
 
 
+def test_a_manifest_the_disk_refuses_at_the_end_is_no_silent_success(tmp_path, capsys, monkeypatch):
+    """The run's last write, the manifest saying "finished", refused: exit 1 and one line; the
+    manifest keeps its last complete version ("running"), the series and snapshots are there."""
+    out = tmp_path / "run"
+    disk_full_on(monkeypatch, 2, lambda p: p.name == "manifest.json")
+    rc = cli.main(["run", HYDRO, "--out", str(out), "--l0", "4e-3", "--t-end", "0.004", "--checkpoint-every", "0",
+                   "--snapshot-every", "0",
+                   "--quiet", "--no-render"])
+    line = one_line(capsys.readouterr().err)
+    assert rc == 1 and f"cannot write {out / 'manifest.json'}: No space left on device" in line
+    assert json.loads((out / "manifest.json").read_text())["status"] == "running"
+    assert read_series(out / "series.csv")["t"][-1] == pytest.approx(0.004)
+    assert len(list_snapshots(out)) == 2
+
+
 @pytest.mark.parametrize("name,write", [
     ("series.csv", lambda d: _series(d).flush()),
     ("run.pvd", lambda d: __import__("tmps.outputs.vtk", fromlist=["PvdWriter"]).PvdWriter(d / "run.pvd")),

@@ -135,7 +135,7 @@ def _render_at_end(out: Path, quiet: bool) -> bool:
         rc, written = render_run(out)
     took = time.monotonic() - t0
     if rc != 0:
-        last = (err.getvalue().strip().splitlines() or [""])[-1]
+        last = (err.getvalue().strip().splitlines() or ["the reason is on the line above"])[-1]
         print(f"tmps run: rendering failed (the run's data is kept): {last[-300:]}", file=sys.stderr)
         return False
     names = ", ".join(str(w.relative_to(out)) + ("/" if w.is_dir() else "") for w in written)

@@ -33,7 +33,8 @@ class OutputError(OSError):
     An ``OSError`` (with the cause's ``errno``), so code that catches those catches it."""
 
     def __init__(self, path: str | os.PathLike, cause: OSError):
-        reason = cause.strerror or str(cause) or type(cause).__name__
+        text = (cause.strerror or str(cause)).strip()
+        reason = text.splitlines()[0] if text else type(cause).__name__  # one line (ffmpeg's may hold its log)
         super().__init__(cause.errno, reason)
         self.path, self.reason = Path(path), reason
         self.advice = _ADVICE.get(cause.errno, "check that disk and folder")
