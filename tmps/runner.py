@@ -211,8 +211,10 @@ def run(scene: Scene, out: str | Path, *, force: bool = False, resume: bool = Fa
     kernel compiles; a write refused during the run raises ``OutputError`` after
     recording status "failed" (``Runner.write_failed``)."""
     out = Path(out)
-    # refused before any kernel compiles: a folder that cannot take the outputs, a checkpoint that cannot be read
-    saved = checkpoint.load(out / "checkpoint" / "state.npz") if resume else check_out_dir(out, force)
+    # refused before any kernel compiles: a checkpoint that cannot be read, a folder that cannot take the outputs
+    saved = checkpoint.load(out / "checkpoint" / "state.npz") if resume else None
+    if not resume:
+        check_out_dir(out, force)
     from .sanity import suspect_settings
 
     for line in suspect_settings(scene):
