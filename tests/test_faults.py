@@ -224,7 +224,7 @@ def test_tmps_render_skips_a_damaged_snapshot_with_a_warning_and_renders_the_res
     assert "snap_000001" not in index and "snap_000002" in index
 
 
-def test_tmps_render_with_every_snapshot_damaged_refuses_in_one_line(damaged_run, capsys):
+def test_tmps_render_with_every_snapshot_damaged_refuses_frames_in_one_line_but_plots(damaged_run, capsys):
     for f in list_snapshots(damaged_run):
         cut_short(f)
     assert cli.main(["render", str(damaged_run)]) == 1
@@ -233,6 +233,8 @@ def test_tmps_render_with_every_snapshot_damaged_refuses_in_one_line(damaged_run
     assert [ln for ln in err.splitlines() if "warning" not in ln] == [
         f"tmps render: error: no readable snapshot left in {damaged_run / 'snapshots'}: all 4 are damaged"]
     assert not (damaged_run / "frames").exists()
+    assert cli.main(["render", str(damaged_run), "--plot"]) == 0  # the series needs no snapshot
+    assert (damaged_run / "plots" / "series.png").is_file()
 
 
 @pytest.mark.parametrize("name,read,what", [

@@ -517,16 +517,20 @@ def _run(args: argparse.Namespace) -> int:
     manifest = load_manifest(run_dir)
     if args.p_range is None:
         args.p_range = scene_p_range(manifest)
-    snaps, times, damaged = readable_snapshots(run_dir)
-    for line in damaged:
-        _say(f"warning: skipping it: {line}")
-    if damaged and not snaps:
-        raise RenderError(f"no readable snapshot left in {run_dir / 'snapshots'}: all {len(damaged)} are damaged")
-    plan = make_plan(args, times)
+    snaps, times, bad = readable_snapshots(run_dir)
+    for line in bad:
+        _say(f"warning: {line}; skipping it")
+    none_left = RenderError(f"no readable snapshot left in {run_dir / 'snapshots'}: all {len(bad)} are damaged")
+    try:
+        plan = make_plan(args, times)
+    except RenderError:
+        if bad and not snaps:
+            raise none_left from None
+        raise
     check_overwrites(planned_files(plan, args), run_dir, args.overwrite)
     if plan.frame_indices or plan.sheet_times:
         if not snaps:
-            raise RenderError(f"no snapshots in {run_dir / 'snapshots'}")
+            raise none_left if bad else RenderError(f"no snapshots in {run_dir / 'snapshots'}")
         first = load_snapshot(snaps[0])
         l0 = run_l0(manifest, first)
         domain = view_domain(manifest, first, l0)
