@@ -5,7 +5,7 @@
 
 Each case is one ``tmps run`` of ``scenes/pipe_in_tank.py`` (no rendering, no snapshots or
 checkpoints), whole process timed from outside:
-    paper     --preset paper --dt auto  (l0 = 0.69 mm, 20,970 particles; issue 12's target 3)
+    paper     --preset paper --dt auto  (l0 = 0.69 mm, 20,970 particles; the speed work's target 3, docs/notebook/speed.md)
     pipe2mm   --set l0=2e-3             (3,687 particles; target 2)
 first with ``--arch ARCH`` (the pressure solve on the parallel path: ``cg_path = auto``
 selects it on a GPU backend, Jacobi-preconditioned, fixed-order reductions), then on the

@@ -7,7 +7,7 @@ fraction of a cell, and each twin's error against a reference curve.
 Why: a code change that reorders floating-point sums (a fused walk, another list order) makes a
 run a round-off twin of the old one, and a chaotic free-surface flow amplifies that difference
 to the size of the settings' own effects.  Twins made by one kind of perturbation can cluster
-(the sixth pass of issue 12: three skins of one list order gave 2.75-2.91 %, of another
+(the sixth speed pass, docs/notebook/speed.md: three skins of one list order gave 2.75-2.91 %, of another
 2.33-2.60 %), so a setting is judged here against twins of several list orders.
 
 How: shifting the neighbour grid's origin by s cells (s in [0, 1)) moves particles between list

@@ -15,7 +15,7 @@ Layout: Taichi compiles with fast_math, so LLVM may vectorise a float sum
 (4-lane partial sums) and the grouping can follow the data's alignment.
 Moving a field into another SNode tree (fields declared after the first
 kernel launch start a new one) then changes last digits.  Measured on the
-structure change of issue 10: with the CG unknowns moved from the particle
+structure change that moved the CG unknowns from the particle
 state into the pressure system, the Jacobi cases differ from step 15 on at
 1e-15 (max speed); allocating that one field where it was before makes every
 case identical again.  Runs of one build are reproducible.
@@ -32,7 +32,7 @@ import numpy as np
 
 # name: (scene, t_end s, extra arguments); t_end chosen for 150-400 steps.  Each case names its
 # scheme (tmps/schemes.py), so a later change of the default scheme leaves the baseline as it is;
-# classic, smooth and paper2004 are the per-scene models before the scheme issue, bit for bit
+# classic, smooth and paper2004 are the per-scene models before named schemes, bit for bit
 # (checked against the code before tmps/schemes.py existed, which ran them as scene defaults)
 CASES = {
     "hydrostatic": ("scenes/hydrostatic.py", "0.1", ["--scheme", "classic", "--snapshot-every", "0.02"]),

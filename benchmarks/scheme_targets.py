@@ -1,4 +1,4 @@
-"""The scheme issue's acceptance table: every case run on round-off twins under one scheme, each
+"""The schemes' acceptance table: every case run on round-off twins under one scheme, each
 figure with its spread over the twins, each target judged on every twin.
 
     python benchmarks/scheme_targets.py OUT [--scheme tmps] [--cases still_2mm,slosh,...]
@@ -17,7 +17,7 @@ there is reused unless ``--force`` (so the table can be grown a case at a time).
 OUT/<scheme>/targets.md (the table) and targets.json (every twin's figures); exit 0 only if every
 target holds on every twin of every case run.
 
-Cases (the issue's rows; l0 and duration as the issue gives them):
+Cases (the table's rows, with their l0 and duration):
 
     still_2mm, still_1mm   still tank (scenes/hydrostatic.py), 5 s: u_max after 0.2 s < 4 mm/s;
                            KE(5 s) <= KE(0.25 s); pressure RMS over the last second < 0.6 % of

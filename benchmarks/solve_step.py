@@ -6,7 +6,7 @@ Steps the scene ``--steps`` times at the fixed ``--dt``, rebuilds the next step'
 to the solve, then solves it ``--repeat`` times from the same warm start with each solver in
 turn (and each once more with the iteration cap at 0, which times its fixed cost: set-up,
 start and the final true residual).  Prints the median and minimum wall time, the
-iterations and the true residual of each.  Examples (the four cases of the README):
+iterations and the true residual of each.  Examples (four cases):
 
     python benchmarks/solve_step.py scenes/pipe_in_tank.py --preset paper --dt 1.4e-4 --steps 30
     python benchmarks/solve_step.py scenes/pipe_in_tank.py --preset paper --dt 1e-5 --steps 60

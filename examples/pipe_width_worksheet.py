@@ -12,16 +12,15 @@ in one plot.
 
 What to expect: the column overshoots its rest length (drawn dashed) by
 about half and swings back once in the first 0.6 s.  At l0 = 2 mm the
-10 and 14 mm pipes swing within about 7 % of the rigid-column estimate
-(measured 0.985 and 0.958 of it; four round-off twins of each run,
-benchmarks/list_order_twins.py over 0.7 s, give 0.96-1.07 and 0.98: the
-first crossing moves by a sample or two between them); the 8 mm pipe, only
-four particles across, is held back by its walls and swings 20-30 % slower
-(1.20; its twins 1.20-1.29).  The rigid-column
+10 and 14 mm pipes swing close to the rigid-column estimate; the 8 mm pipe,
+only four particles across, is held back by its walls and swings slower.
+The measured ratios, their round-off twins and another CPU's figures are in
+docs/validation.md, "Classroom worksheet": the first crossing moves by a
+sample or two between twins, so read them as a spread.  The rigid-column
 estimate itself hardly changes with the width: a wider pipe holds a
 shorter column at rest, but draws on a longer added length.
 
-Run (about 1 min on one core; CI runs it shorter, with --t-end 0.7; --force replaces the runs of
+Run (how long: docs/performance.md, "Run times"; CI runs it shorter, with --t-end 0.7; --force replaces the runs of
 an earlier worksheet in --out, which are otherwise kept):
     python examples/pipe_width_worksheet.py
     python examples/pipe_width_worksheet.py --widths 0.006,0.010,0.016 --out renders/worksheet

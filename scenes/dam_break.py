@@ -8,8 +8,7 @@ the column height at the back wall falls.
 What to expect: the surge front Z = x/a against T = t sqrt(2 g / a) and the
 column height H = h/(2a) against t sqrt(g/a) follow the experiment
 (tmps/validation.py compares them); the front reaches the far wall (default
-tank length 5a) at about T = 3.6.  About 20 s at the default l0 = 3 mm,
-0.4 s simulated, on 2 cores.
+tank length 5a) at about T = 3.6.  How long it takes: docs/performance.md, "Run times".
 
 Run:
     tmps run scenes/dam_break.py

@@ -22,7 +22,7 @@ What to expect:
 Measured at the defaults: jet 0.854 of sqrt(2 g h), C_d = 0.576, the level
 within 0.30 mm of the quasi-steady solution with it.
 
-Run (81 s at l0 = 1 mm, 0.5 s simulated, one core):
+Run (how long: docs/performance.md, "Run times"):
     tmps run scenes/draining_tank.py
     tmps run scenes/draining_tank.py --set outlet=0.006
 """

@@ -31,7 +31,7 @@ What to expect (measured, benchmarks/results/free_surface/FINDINGS_csf_drop.md):
              measured omega^2 +15.8 % at R = 10 l0, +1.6 % at 30 l0 (preset
              fine), decaying at 0.4-0.5 1/s.
 
-Run (0.3 s simulated: about 18 s at l0 = 0.5 mm, 1 core; --dt auto is
+Run (how long: docs/performance.md, "Run times"; --dt auto is
 limited by an eighth of the capillary time step sqrt(rho l0^3 / (2 pi sigma))
 = 0.52 ms at l0 = 0.5 mm):
     tmps run scenes/droplet.py

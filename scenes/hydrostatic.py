@@ -6,7 +6,7 @@ at the floor) with particle noise, the water stays still (max speed well
 under 0.01 sqrt(g H)), and no particle leaks.  On the staggered lattice the
 pressure noise is smaller than on the square one (paper III.3).
 
-Run (about 10 s at l0 = 2 mm, 1 s simulated, 2 cores):
+Run (how long: docs/performance.md, "Run times"):
     tmps run scenes/hydrostatic.py
     tmps run scenes/hydrostatic.py --l0 1e-3 --set lattice=square
 """

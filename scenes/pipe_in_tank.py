@@ -32,10 +32,9 @@ slot from potential flow l_a = 1.2 to 1.6 pipe widths (1.5 w, 14-15 mm, at
 the default geometry; 1.2 w with 3 mm walls): 0.458 s (0.446 to 0.461 s over
 that bracket).  The rigid-column equation integrated at the run's large
 amplitude gives 0.461 to 0.466 s, and the oscillatory Stokes layer in the
-pipe adds about 1.5 %.  About 2 minutes
-for 2 s on one core, plus 13 s for the pictures; the paper's l0 = 0.69 mm
-about 12 minutes (``--preset paper --dt auto``, Courant 0.2; 7 with ``--set courant=0.4``,
-within 2 % of the Courant 0.2 curve).
+pipe adds about 1.5 %.  How long the default and each preset take:
+docs/performance.md, "Run times"; the validation at four resolutions:
+docs/validation.md.
 
 Variants through the geometry of tmps/geometry.py (``build_general``, whose
 docstring has the sketch): ``tilt`` leans the pipe (degrees from the
@@ -88,10 +87,11 @@ PARAMETERS = {
     "end_length": Param(0.015, "m", "length along the pipe of the flared or narrowed lower part", (0.001, 1.0)),
 }
 PRESETS = {
-    # the paper's resolution and fixed time step (section V); thinner walls as in NOTES.md
+    # the paper's resolution and fixed time step (section V); 3 mm pipe walls, the thinnest that
+    # is still thicker than the largest interaction radius at this l0 (the paper's figure of them is lost)
     "paper": {"l0": 0.69e-3, "dt": 1.0e-5, "pipe_wall": 3.0e-3},
-    # coarse: 1 s simulated with frames in under 30 s (classroom demos); Courant 0.4
-    # costs no accuracy measured at l0 = 2 mm (README, "Speed against accuracy")
+    # coarse: 1 s simulated with frames, quickly (classroom demos); Courant 0.4 costs no
+    # accuracy measured at l0 = 2 mm (docs/performance.md, "The pipe at l0 = 2 mm")
     "classroom": {"l0": 2.0e-3, "t_end": 1.0, "snapshot_every": 0.02, "courant": 0.4, "series_every": 5.0e-3},
     # the coarsest that builds: for the end-to-end CLI test
     "ci": {"pipe_width": 0.016, "pipe_wall": 0.016, "min_across": 3},
@@ -187,7 +187,7 @@ def build(p):
 
 
 def build_general(p):
-    r"""The pipe tilted by ``tilt`` and/or with a flared or narrowed lower end (issue 14),
+    r"""The pipe tilted by ``tilt`` and/or with a flared or narrowed lower end,
     built from shapes in the pipe's own frame (s along the axis from the lower end's
     centre, n across), then turned and moved into place:
 

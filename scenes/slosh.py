@@ -2,7 +2,7 @@
 
 Expect the surface to slosh at the first mode, omega^2 = g k tanh(k H), k = pi/W
 (linear theory; the scene's prediction: a period of 0.39 s at the defaults).
-About 10 s for the 1 s default on 2 cores.
+How long it takes: docs/performance.md, "Run times".
     tmps run scenes/slosh.py
 """
 import numpy as np

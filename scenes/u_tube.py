@@ -17,13 +17,13 @@ scene's prediction ``u_tube_period_s``, 0.581 s at the defaults.  The swing
 decays; the laminar Stokes-layer estimate of the decay rate,
 gamma = sqrt(nu omega / 2) / w (two walls, each with a shear layer of
 thickness sqrt(2 nu / omega)), is ``stokes_decay_rate_1_s`` (0.19 1/s at the
-defaults); the particle model damps harder (README, "Classroom experiments").
+defaults); the particle model damps harder (docs/validation.md, "Classroom experiments").
 
 Communicating vessels (``--preset vessels``: the right leg 36 mm wide):
 the levels equalise at the height that conserves the volume above the
 bottom section, ``final_level_m``.
 
-Run (about 2 min at l0 = 1 mm, 1.5 s simulated, one core):
+Run (how long: docs/performance.md, "Run times"):
     tmps run scenes/u_tube.py
     tmps run scenes/u_tube.py --set offset=0.02 --set width=0.016
 """

@@ -20,7 +20,7 @@ def dam(tmp_path_factory, scenes_dir):
 def test_surge_front_matches_martin_moyce_within_10_percent(dam):
     """Mean relative error of Z = x/a up to T = 3, no time shift (l0 = a/19).
 
-    Measured 9.5 %: the 10 % limit (the issue's acceptance figure) leaves only
+    Measured 9.5 %: the 10 % limit (the acceptance figure) leaves only
     1.05x; most of the error is the gate's start-up delay, which the shifted
     test below separates out."""
     scene, s = dam

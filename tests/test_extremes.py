@@ -224,7 +224,7 @@ def test_still_tank_for_5_s_stays_still_gains_no_energy_and_keeps_its_pressure(s
     t, ke = s["t"], s["kinetic_energy"]
     H = scene.info["filled_depth"]
     # measured 0.0079 m/s against 0.0082 (free_surface = spp, gradient = sum; 0.1 m/s with the
-    # paper's dirichlet and pmin): the limit itself
+    # paper's dirichlet and pmin): the acceptance limit itself
     assert s["max_speed"][t > 0.2].max() < 0.01 * np.sqrt(g * H)
     # measured KE 5.8e-6 J/m at 0.25 s and 1.8e-9 J/m at 5 s: it decays (the paper's model grew to 6e-4)
     assert ke[-1] <= 10 * ke[np.searchsorted(t, 0.25)]

@@ -1,4 +1,4 @@
-"""Faults a run survives (issue 32): writes the file system refuses, damaged or missing run files,
+"""Faults a run survives: writes the file system refuses, damaged or missing run files,
 degenerate settings.  Each ends in one line naming what is wrong and a non-zero exit (or a warning
 where the setting is legal), never a traceback, and no output written before it is lost or changed.
 

@@ -6,16 +6,16 @@ filter, the spreading, determinism).
 
 Physics, through ``tmps.runner.run`` on scenes/droplet.py (R = 5 mm water
 drop, zero gravity).  Resolutions and tolerances come from the measured
-convergence (NOTES in scenes/droplet.py):
+convergence (scenes/droplet.py's docstring):
     Laplace pressure   mean interior pressure / (sigma/R) = 1.27, 1.14, 1.09 at
                        R/l0 = 10, 20, 30 (first order, about 1 + 2.7 l0/R):
-                       the issue's 10 % holds at R/l0 = 30 (measured 8.96 %),
+                       the 10 % acceptance figure holds at R/l0 = 30 (measured 8.96 %),
                        and the two coarse runs extrapolate (Richardson, first
                        order) to 0.59 % (limit 1.5 %);
     square             relaxes: the boundary perimeter falls toward 2 pi R;
     ellipse            n = 2 oscillation, omega_0^2 = omega_d^2 + gamma^2 from a
                        damped-cosine fit, 4.0 % above 6 sigma / (rho R^3) at
-                       R/l0 = 30 (nu = 5e-5; limit 8 %, the issue's 15 % holds).
+                       R/l0 = 30 (nu = 5e-5; limit 8 %, the 15 % acceptance figure holds).
 Measured values: 2-core x86-64 CI machine, Taichi 1.7.4.
 The viscosity is the scene's 1e-4 m^2/s (5e-5 for the oscillation): the
 model is unstable at water's 1e-6 (tmps/surface_tension.py).
@@ -335,7 +335,7 @@ def test_circular_drop_interior_pressure_matches_laplace_within_10_percent_at_30
         tmp_path_factory):
     """Mean interior pressure (fluid deeper than 3 l0), averaged over 0.018 to 0.025 s
     (settled), within 10 % of sigma / R at R = 30 l0.  Measured +8.96 %: the limit
-    is the issue's acceptance figure and leaves only 1.1x; the error is the
+    is the acceptance figure and leaves only 1.1x; the error is the
     first-order discretisation error (about 2.7 l0 / R), not noise."""
     scene, s = run_droplet(tmp_path_factory, "laplace30", shape="circle", l0=5e-3 / 30, t_end=0.025, **PAPER)
     ratio = laplace_ratio(scene, s, 0.018)

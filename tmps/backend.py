@@ -113,10 +113,9 @@ def pin_to_one_core() -> int | None:
     cannot be set (not Linux) or only one core is allowed anyway.
 
     Why: with ``cpu_max_num_threads = 1`` a kernel launch still hands its loop to a
-    worker thread; when that thread may sit on another core, the hand-off costs about
-    0.1 ms on these VMs, pinned about 0.015 ms (``../shared/TAICHI.md``).  Measured on
-    the dam break at l0 = 2 mm (3,983 particles): 16.9 ms per step unpinned, 12.3 ms
-    pinned, 16.2 ms on two threads."""
+    worker thread, and the hand-off costs several times more when that thread may sit
+    on another core than when it is pinned to this one (measured: docs/performance.md,
+    "Threads")."""
     if not hasattr(os, "sched_setaffinity"):
         return None
     allowed = sorted(os.sched_getaffinity(0))

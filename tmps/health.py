@@ -1,6 +1,6 @@
 """The health policy: after each step, read its ``StepStats`` and stop the run
 (``SimulationError``) or warn.  Every message names what happened, where, and
-the parameter to change.  The README's "Health" section lists the limits.
+the parameter to change.  docs/method.md, "Health checks", lists the limits.
 """
 
 from __future__ import annotations

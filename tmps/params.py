@@ -115,7 +115,7 @@ COMMON: dict[str, Param] = {
     "rho": Param(1000.0, "kg/m^3", "fluid density", (1.0, 1.0e5)),
     "nu": Param(1.0e-6, "m^2/s", "kinematic viscosity", (0.0, 10.0)),
     "g": Param(9.81, "m/s^2", "gravity (acts along -y)", (0.0, 1000.0)),
-    # -- kernels and radii (multiples of l0); the README's method table says which defaults differ from the paper
+    # -- kernels and radii (multiples of l0); docs/method.md, "Choices and their reasons", says which defaults differ from the paper
     "weight": Param("classic", "", "weight function: classic = re/r - 1 (Koshizuka and Oka 1996), paper = 1 - r^2/re^2 (eq. 1)",
                     choices=("paper", "classic")),
     "gradient_weight": Param("classic", "", "weight function of the pressure gradient alone (eq. 4): classic = "

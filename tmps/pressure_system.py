@@ -21,9 +21,9 @@ positions x* with the same radius and weight.  5a and 5b are then one walk
 (``pressure.divergence_and_matrix``: x_ij, r_ij^2 and w_ij / r_ij^2 once per slot, the matrix
 taking w_ij = (w_ij / r_ij^2) r_ij^2), which keeps w_ij / r_ij^2 of every list slot (``pair_f``)
 for stage 6 to read instead of a square root and a division per pair.  The paper preset,
-dt = 1.4e-4 s: divergence + fill 7.3 -> 5.6 ms a step in one walk (sixth pass of issue 12);
-the pair cache had taken fill + gradient + divergence 11.4 -> 10.9 ms; the same terms as the
-separate kernels to round-off (tests/test_operators.py).
+dt = 1.4e-4 s: divergence + fill 7.3 -> 5.6 ms a step in one walk (the sixth speed pass,
+docs/notebook/speed.md); the pair cache had taken fill + gradient + divergence 11.4 -> 10.9 ms;
+the same terms as the separate kernels to round-off (tests/test_operators.py).
 
 The formulas are in ``kernels/pressure.py``; the unknowns are the fluid and
 pressure-wall particles not judged at the free surface (``is_unknown`` there,

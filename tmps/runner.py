@@ -1,6 +1,6 @@
 """The run loop: one scene, one output folder, from t = 0 (or a checkpoint) to t_end.
 
-Outputs in the run folder (README, "Outputs"):
+Outputs in the run folder (README.md, "Outputs"):
     manifest.json            parameters, versions, counts, steps, wall time, status
     series.csv               one row per ``series_every`` of simulated time
     snapshots/snap_*.npz     the particle state every ``snapshot_every``

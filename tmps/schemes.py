@@ -15,8 +15,7 @@ numerical ones that are not switches (l0, radii, Courant number, solver
 tolerance).
 
 The schemes (each one's ``doc`` says what it conserves, what it was checked on
-and where it is known to fail; the README's method table has the stage x
-scheme view):
+and where it is known to fail; docs/method.md has the stage x scheme table):
 
     tmps       the default of every scene: today the classic bundle below.
     paper2004  Tanaka, Mukai and Taruya (2004) as published: p = 0 on the
@@ -112,7 +111,7 @@ PAPER2004 = Scheme(
     {**_CLASSIC, "free_surface": "dirichlet", "gradient": "pmin", "st_model": "chord", "capillary_factor": 1.0},
     doc="""
     The paper's model.  Weights: re/r - 1 (Koshizuka and Oka 1996) in every stage, our
-    reading (the paper's eq. 1 prints 1 - r^2/re^2; the README's method table says why).
+    reading (the paper's eq. 1 prints 1 - r^2/re^2; docs/method.md says why).
     Conserves: neither momentum nor energy: within re_grad of a p = 0 particle the p_hat
     gradient's pair forces have no reaction.
     Checked on: the pipe's column (peaks and period against the paper's Fig. 9), the
@@ -139,7 +138,7 @@ REGULARISED = Scheme(
     (kernels/pressure.py), so the first step carries the whole weight.  Space potential
     particles at the free surface; csf surface tension at an eighth of the capillary step.
     Conserves: momentum (every pair force is antisymmetric; the walls' are external).
-    Checked on: the scheme issue's table (benchmarks/results/scheme/, made by
+    Checked on: the scheme targets table (benchmarks/results/scheme/targets_*.md, made by
     benchmarks/scheme_targets.py): the still tank, the U-tube, the slosh, the pipe, the drop,
     the dam break, the draining tank and the vessels.
     Known to fail (that table and the test suite run on it): the slosh decays at about
@@ -164,7 +163,7 @@ SOFT = Scheme(
     at 1.6 1/s (benchmarks/results/scheme/FINDINGS_candidates.md, third pass).
     Conserves: momentum, as regularised.
     Checked on: the U-tube at 1 mm (5 crossings in 1.5 s, period -1.6 %, decay 0.56 1/s,
-    every target of the scheme issue met) and the slosh (16 crossings in 3 s, decay
+    every scheme target met) and the slosh (16 crossings in 3 s, decay
     0.36 1/s, period -2.8 %): targets_soft.md.
     Known to fail: the still tank convects (8 mm/s by 5 s, growing from 1.5 s); with a
     regulariser cap of 30 Pa in place of 20 the still tank holds (4.1 mm/s) but the draining
@@ -173,7 +172,7 @@ SOFT = Scheme(
     default.""")
 
 # the default: the classic bundle, until a candidate (``regularised`` is the best so far) is at least as good as
-# each scene's earlier model on every row of the scheme issue's table (benchmarks/results/scheme/)
+# each scene's earlier model on every row of the scheme targets table (benchmarks/results/scheme/)
 TMPS = Scheme("tmps", "the default of every scene: " + CLASSIC.summary, _CLASSIC, doc=CLASSIC.doc)
 
 SCHEMES: dict[str, Scheme] = {s.name: s for s in (TMPS, PAPER2004, CLASSIC, SMOOTH, REGULARISED, SOFT)}
