@@ -200,11 +200,10 @@ COMMON: dict[str, Param] = {
     "collision_distance": Param(0.5, "l0", "collision model distance", (0.0, 1.0)),
     "restitution": Param(0.2, "", "collision model coefficient of restitution", (0.0, 1.0)),
     "cg_tol": Param(1.0e-6, "", "CG relative residual tolerance ||b - Ax|| / ||b||", (1.0e-14, 0.1)),
-    "precond": Param("ssor", "", "CG preconditioner: ssor (symmetric SOR, Eisenstat's trick; measured 1.6x "
-                     "faster per solve than jacobi at 11k particles) or jacobi (diagonal)", choices=("ssor", "jacobi")),
+    "precond": Param("ssor", "", "CG preconditioner: ssor (symmetric SOR, Eisenstat's trick; faster per solve "
+                     "than jacobi, docs/method.md) or jacobi (diagonal)", choices=("ssor", "jacobi")),
     "omega": Param(0.0, "", "SSOR relaxation factor; 0 = auto: 1.0 (symmetric Gauss-Seidel) with the deflation, "
-                   "1.4 without (pressure_system.py: the deflated CG's iterations 9.4 -> 8.5 a step on the 2 mm "
-                   "pipe, 10.1 -> 9.0 on the paper preset)", (0.0, 1.99)),
+                   "1.4 without (fewer iterations each, measured: auto_omega in pressure_system.py)", (0.0, 1.99)),
     "deflation": Param(True, "", "deflate the SSOR CG with a coarse space of cell aggregates "
                        "(kernels/linsolve_deflated.py; the serial SSOR solve only: jacobi and the parallel path "
                        "run without it, as does a domain over about 4,500 coarse cells across)"),
@@ -225,8 +224,8 @@ COMMON: dict[str, Param] = {
     "fast_math": Param(True, "", "compile with LLVM's fast-math (Taichi's default): float sums may be reordered "
                        "for the CPU's vector width; false compiles them in program order, a round-off twin of the "
                        "same run (tmps/backend.py)"),
-    "threads": Param(1, "", "CPU threads: 1 = one thread pinned to one core (the fastest measured on 2-core "
-                     "machines, from 4k to 23k particles; the CG is one serialized kernel anyway), "
+    "threads": Param(1, "", "CPU threads: 1 = one thread pinned to one core (the fastest measured, "
+                     "docs/performance.md; the CG is one serialized kernel anyway), "
                      "0 = Taichi's default, all cores", (0, 1024)),
 }
 
@@ -235,8 +234,8 @@ COMMON: dict[str, Param] = {
 SURFACE_TENSION: dict[str, Param] = {
     "surface_tension": Param(True, "", "surface tension on (paper III.2) or off (no kernels, no fields)"),
     "sigma": Param(72.75e-3, "N/m", "surface tension coefficient (water: 72.75e-3)", (0.0, 100.0)),
-    "re_st": Param(1.5, "l0", "surface-tension partner search radius (paper: one diameter = 1.0; measured: "
-                   "1.0 finds two partners for only 55 % of a drop's surface particles, 1.5 for 99.5 %)", (0.5, 4.0)),
+    "re_st": Param(1.5, "l0", "surface-tension partner search radius (paper: one diameter = 1.0, too few partners "
+                   "for the chord force; docs/method.md)", (0.5, 4.0)),
     "st_model": Param("chord", "", "surface-tension model: chord (the paper's, eqs. 8-14: toward the midpoint of the "
                       "two farthest outer partners) or csf (continuum surface force on the colour field, Brackbill "
                       "et al. 1992, Morris 2000: holds a drop of water together at water's viscosity with "
