@@ -18,6 +18,7 @@ def small_run(tmp_path_factory, scenes_dir):
                     progress=False, checkpoint_every=0)
 
 
+@pytest.mark.slow
 def test_a_run_gives_its_series_snapshots_and_manifest(small_run):
     s = small_run.series
     assert s["t"][0] == 0.0 and s["t"][-1] == pytest.approx(0.03)
@@ -31,6 +32,7 @@ def test_a_run_gives_its_series_snapshots_and_manifest(small_run):
     assert tmps.load(small_run.dir).manifest == m
 
 
+@pytest.mark.slow
 def test_a_run_draws_frames_and_plots_as_png_for_notebooks(small_run):
     png = small_run.frame(0.02, what="velocity")._repr_png_()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 5000
@@ -40,6 +42,7 @@ def test_a_run_draws_frames_and_plots_as_png_for_notebooks(small_run):
     assert len(list((small_run.dir / "frames").glob("pressure_*.png"))) == 2
 
 
+@pytest.mark.slow
 def test_bad_parameters_and_existing_results_raise_one_clear_error(small_run, scenes_dir):
     with pytest.raises(ParameterError, match="parameter 'l0'"):
         tmps.run(scenes_dir / "hydrostatic.py", small_run.dir.parent / "x", l0="abc")

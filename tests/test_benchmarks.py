@@ -2,6 +2,7 @@
 run against the current solver: a change to a stage's signature broke ``solve_step.py`` once
 unnoticed.  Each runs in its own process (one ``ti.init`` per process) on a coarse dam break."""
 
+import pytest
 import subprocess
 import sys
 
@@ -23,6 +24,7 @@ def _table(text, first):
             if line.startswith("| " + first)]
 
 
+@pytest.mark.slow
 def test_solve_step_times_both_solvers_and_their_fixed_cost():
     text = _run("solve_step.py", "--repeat", "1")
     rows = {r[0]: r for r in _table(text, "ssor")}
@@ -32,6 +34,7 @@ def test_solve_step_times_both_solvers_and_their_fixed_cost():
     assert float(rows["ssor deflated"][4]) <= 1e-6  # the true residual meets the default tolerance
 
 
+@pytest.mark.slow
 def test_omega_prototype_counts_iterations_for_each_omega():
     text = _run("omega_prototype.py")
     rows = [r for r in _table(text, "1.") if len(r) == 3]
@@ -39,6 +42,7 @@ def test_omega_prototype_counts_iterations_for_each_omega():
     assert all(0 < int(r[1]) <= int(r[2]) for r in rows)  # the deflation never costs iterations here
 
 
+@pytest.mark.slow
 def test_kernel_profile_lists_the_solver_kernels():
     text = _run("kernel_profile.py", "--warm", "2")
     assert "pcg_ssor_deflated" in text and "divergence_and_matrix" in text  # the default path's matrix kernel
@@ -53,6 +57,7 @@ def test_launch_overhead_times_both_launch_paths():
     assert all(float(r[1]) > 0 and float(r[2]) > 0 for r in rows)
 
 
+@pytest.mark.slow
 def test_list_order_twins_are_round_off_twins(tmp_path):
     """benchmarks/list_order_twins.py: the twins of a shifted neighbour grid run the same physics
     with their sums in another order, so after 25 steps of the 2 mm pipe they differ, by round-off
@@ -72,6 +77,7 @@ def test_list_order_twins_are_round_off_twins(tmp_path):
     assert 0.0 < d < 1e-6 * 2e-3
 
 
+@pytest.mark.slow
 def test_neumann_wall_normals_leave_list_order_twins_round_off_twins(tmp_path):
     """The regularised scheme's Neumann walls (each wall particle's own normal): two list orders of
     the 2 mm pipe stay round-off twins over 25 steps.  Measured 4.1e-6 m apart (2e-3 l0) while a

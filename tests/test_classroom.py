@@ -39,6 +39,7 @@ def u_tube(scenes_dir):
     return scene, run_series(scene)
 
 
+@pytest.mark.slow
 def test_u_tube_swings_at_the_rigid_column_period(u_tube):
     """T = 2 pi sqrt(L / 2g).  Measured at the ci preset (l0 = 2 mm, w = 16 mm, 0.8 s, the
     scene's soft scheme): 0.980 times it (the smooth scheme: 0.999; the paper's model: 1.016);
@@ -61,6 +62,7 @@ def u_tube_smooth_gradient(scenes_dir):
     return scene, run_series(scene)
 
 
+@pytest.mark.slow
 def test_u_tube_swings_with_the_sum_gradient_once_its_weight_is_smooth(u_tube_smooth_gradient):
     """With re/r - 1 in the sum gradient the column stops after half a swing, 5 mm off level,
     at l0 = 2 and 1 mm alike (benchmarks/results/free_surface/FINDINGS_slow_flows.md); with
@@ -73,6 +75,7 @@ def test_u_tube_swings_with_the_sum_gradient_once_its_weight_is_smooth(u_tube_sm
     assert abs(T / scene.predictions["u_tube_period_s"] - 1.0) < 0.08
 
 
+@pytest.mark.slow
 def test_u_tube_swing_decays_but_keeps_most_of_its_amplitude_over_a_period(u_tube):
     """Measured decay rate 0.67 1/s at the ci preset (the smooth scheme: 1.85; the paper's
     model: 1.87; the Stokes-layer estimate is 0.15 1/s: the particle model damps harder); within one period
@@ -84,6 +87,7 @@ def test_u_tube_swing_decays_but_keeps_most_of_its_amplitude_over_a_period(u_tub
     assert 0.0 < g and np.exp(-g * T) > 1 / 3
 
 
+@pytest.mark.slow
 def test_slosh_surface_keeps_sloshing_at_the_first_linear_mode_period(scenes_dir):
     """scenes/slosh.py (the README's worked example, l0 = 2 mm, 1 s, a 5 mm tilt):
     omega^2 = g k tanh(k H).  Measured (the soft scheme): 5 zero crossings, period 0.3762 s
@@ -105,6 +109,7 @@ def vessels(scenes_dir):
     return scene, run_series(scene, every=5e-3)
 
 
+@pytest.mark.slow
 def test_communicating_vessels_settle_at_the_level_that_conserves_the_volume(vessels):
     """A 16 mm and a 40 mm leg, released 30 mm apart.  Measured over the last 0.2 s of 2 s:
     mean level 53.5 mm against the predicted 53.9 mm, legs within 1.9 mm of each other
@@ -119,6 +124,7 @@ def test_communicating_vessels_settle_at_the_level_that_conserves_the_volume(ves
     assert np.abs(s["level_difference"][late]).max() < 6e-3
 
 
+@pytest.mark.slow
 def test_inclined_pipe_column_oscillates_near_the_tilted_rigid_column_period(scenes_dir):
     """The paper's case with the pipe leaning 30 degrees (preset inclined_ci, l0 = 2 mm, 0.8 s).
     The estimate T = 2 pi sqrt((L + l_a) / (g (cos(tilt) + w / A_r))) is a rigid-column model
@@ -137,6 +143,7 @@ def test_inclined_pipe_column_oscillates_near_the_tilted_rigid_column_period(sce
     np.testing.assert_allclose(s["column_height"], s["column_length"] * np.cos(np.radians(30.0)), rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_draining_tank_jet_and_level_follow_torricelli_with_a_reported_discharge_coefficient(scenes_dir):
     """A slot 6 particles high in the side wall (preset ci, l0 = 2 mm, 0.25 s).  Measured after
     the start-up (t >= 0.05 s): jet speed 0.84 of sqrt(2 g h); discharge coefficient 0.65 from

@@ -18,6 +18,7 @@ def scene_files(scenes_dir):
     return sorted(p for p in scenes_dir.glob("*.py") if not p.name.startswith("_"))
 
 
+@pytest.mark.slow
 def test_every_scene_runs_a_few_steps_through_tmps_run(scenes_dir, tmp_path):
     files = scene_files(scenes_dir)
     assert files
@@ -79,6 +80,7 @@ def test_a_gpu_arch_runs_or_is_refused_in_one_line_never_a_crash(scenes_dir, tmp
         assert r.returncode == 0, r.stderr[-2000:]
 
 
+@pytest.mark.slow
 def test_existing_results_are_not_overwritten_without_force(scenes_dir, tmp_path):
     out = tmp_path / "run"
     out.mkdir()
@@ -90,6 +92,7 @@ def test_existing_results_are_not_overwritten_without_force(scenes_dir, tmp_path
     assert (out / "series.csv").read_text() != "precious\n"
 
 
+@pytest.mark.slow
 def test_vtk_output_reads_back(scenes_dir, tmp_path):
     from tmps.outputs.vtk import read_pvd, read_vtu
 
@@ -116,6 +119,7 @@ def test_gui_without_a_display_is_refused_clearly(scenes_dir, tmp_path, monkeypa
     assert not (tmp_path / "g" / "series.csv").exists()
 
 
+@pytest.mark.slow
 def test_render_plots_and_frames_from_a_real_short_run(scenes_dir, tmp_path):
     import imageio.v3 as iio
 
@@ -165,6 +169,7 @@ def test_bench_refuses_a_bad_setting_before_any_run(scenes_dir, tmp_path):
     assert not (tmp_path / "b" / "runs").exists()
 
 
+@pytest.mark.slow
 def test_resume_names_the_scene_that_made_the_run_and_refuses_a_damaged_checkpoint(scenes_dir, tmp_path):
     out = tmp_path / "r"
     assert cli.main(["run", "--no-render", str(scenes_dir / "hydrostatic.py"), "--out", str(out), "--l0", "4e-3", "--t-end", "2e-3",
@@ -199,6 +204,7 @@ def test_bench_replot_draws_an_older_bench_and_an_outside_point(scenes_dir, tmp_
     assert r.returncode == 2 and "LABEL=WALL_S,ERROR" in r.stderr
 
 
+@pytest.mark.slow
 def test_tmps_run_ends_with_the_pictures_and_says_where(scenes_dir, tmp_path):
     """By default a run renders its frames, animations, plots and contact sheets."""
     out = tmp_path / "pics"
@@ -219,6 +225,7 @@ def test_tmps_run_ends_with_the_pictures_and_says_where(scenes_dir, tmp_path):
     assert not (out / "frames").exists() and not (out / "plots").exists() and "rendered" not in r.stdout
 
 
+@pytest.mark.slow
 def test_render_jobs_give_the_same_frames(scenes_dir, tmp_path):
     out = tmp_path / "j"
     assert cli.main(["run", "--no-render", str(scenes_dir / "hydrostatic.py"), "--out", str(out), "--l0", "4e-3",

@@ -58,6 +58,7 @@ def brute_force(pos, p, re, weight, n0, centre, lam_min):
 
 @pytest.mark.parametrize("centre", ["particle", "mean"])
 @pytest.mark.parametrize("weight", ["classic", "paper"])
+@pytest.mark.slow
 def test_corrected_gradient_of_linear_is_exact_on_a_disordered_block_and_its_edges(weight, centre):
     solver, pos = jittered_solver(weight, centre)
     p = 5 * pos[:, 0] - 7 * pos[:, 1] + 100.0
@@ -67,6 +68,7 @@ def test_corrected_gradient_of_linear_is_exact_on_a_disordered_block_and_its_edg
 
 
 @pytest.mark.parametrize("centre", ["particle", "mean"])
+@pytest.mark.slow
 def test_corrected_gradient_matches_brute_force_numpy(centre):
     solver, pos = jittered_solver("classic", centre, seed=5)
     rng = np.random.default_rng(1)

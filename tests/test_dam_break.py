@@ -17,6 +17,7 @@ def dam(tmp_path_factory, scenes_dir):
     return scene, read_series(out / "series.csv")
 
 
+@pytest.mark.slow
 def test_surge_front_matches_martin_moyce_within_10_percent(dam):
     """Mean relative error of Z = x/a up to T = 3, no time shift (l0 = a/19).
 
@@ -30,6 +31,7 @@ def test_surge_front_matches_martin_moyce_within_10_percent(dam):
     assert err < 0.10
 
 
+@pytest.mark.slow
 def test_column_height_falls_like_martin_moyce(dam):
     scene, s = dam
     a, g = scene.info["a"], scene.values["g"]
@@ -38,6 +40,7 @@ def test_column_height_falls_like_martin_moyce(dam):
     assert err < 0.04  # measured 1.86 %; 2x for platform and run-to-run spread
 
 
+@pytest.mark.slow
 def test_probes_write_their_columns(dam):
     scene, s = dam
     for name in ("p_wall_low", "p_wall_high", "level_a_half", "level_2a"):
@@ -51,6 +54,7 @@ def test_probes_write_their_columns(dam):
                   (s["p_wall_low"][s["surge_front"] < 0.9 * scene.values["tank_length"]] == 0))
 
 
+@pytest.mark.slow
 def test_surge_front_lags_experiment_by_a_constant_start_up_delay(dam):
     """The experiment's gate took time to lift: the best single time shift is a
     few milliseconds and removes most of the error (measured 10 to 12 ms at

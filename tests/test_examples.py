@@ -1,5 +1,6 @@
 """The classroom worksheet in examples/ runs, at a shorter end time, and reads its answers."""
 
+import pytest
 import re
 import subprocess
 import sys
@@ -8,6 +9,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_pipe_width_worksheet_prints_periods_near_the_rigid_column_estimate(tmp_path):
     r = subprocess.run([sys.executable, str(ROOT / "examples" / "pipe_width_worksheet.py"), "--t-end", "0.7",
                         "--out", str(tmp_path)], capture_output=True, text=True, timeout=600)

@@ -29,6 +29,7 @@ def fluid_inside(snap, x0, x1, y0, l0=0.0):
     return bool(np.all(f[:, 0] > x0 - h) and np.all(f[:, 0] < x1 + h) and np.all(f[:, 1] > y0 - h))
 
 
+@pytest.mark.slow
 def test_fixed_dt_far_above_cfl_stops_with_a_clear_error_and_keeps_outputs(scenes_dir, tmp_path):
     scene = load_scene(scenes_dir / "hydrostatic.py", overrides={"l0": 4e-3, "dt": 0.05, "t_end": 2.0})
     res = run(scene, tmp_path, progress=False)
@@ -42,6 +43,7 @@ def test_fixed_dt_far_above_cfl_stops_with_a_clear_error_and_keeps_outputs(scene
     assert (tmp_path / "checkpoint" / "state.npz").exists()
 
 
+@pytest.mark.slow
 def test_adaptive_dt_at_courant_limit_through_first_rise_is_stable(scenes_dir, tmp_path):
     """Courant number 1 (the parameter's upper bound) through the pipe's first rise (0.25 s)."""
     scene = load_scene(scenes_dir / "pipe_in_tank.py",
@@ -53,6 +55,7 @@ def test_adaptive_dt_at_courant_limit_through_first_rise_is_stable(scenes_dir, t
     assert manifest(tmp_path)["warnings"]["left_domain"] == 0
 
 
+@pytest.mark.slow
 def test_zero_viscosity_still_tank_is_stable(scenes_dir, tmp_path):
     scene = load_scene(scenes_dir / "hydrostatic.py", overrides={"l0": 4e-3, "nu": 0.0, "t_end": 0.5})
     res = run(scene, tmp_path, progress=False)
@@ -62,6 +65,7 @@ def test_zero_viscosity_still_tank_is_stable(scenes_dir, tmp_path):
     assert s["max_speed"][s["t"] > 0.2].max() < 0.01 * math.sqrt(9.81 * 0.07)
 
 
+@pytest.mark.slow
 def test_very_fine_l0_in_a_tiny_tank_runs(scenes_dir, tmp_path):
     """l0 = 0.1 mm in a 5 mm x 3 mm tank: 1,500 fluid particles, dt ~ 2e-5 s."""
     scene = load_scene(scenes_dir / "hydrostatic.py",
@@ -95,6 +99,7 @@ def falling_drop_scene(speed):
     return make_scene("falling_drop", vals, parts, geo.Box(0.0, 0.0, 0.06, 0.12), u_ref=speed)
 
 
+@pytest.mark.slow
 def test_drop_hitting_the_floor_at_high_speed_does_not_pass_through(tmp_path):
     """5 m/s onto the floor: the splash may leave over the walls' top (y = 60 mm),
     never through a wall or the floor."""
@@ -128,6 +133,7 @@ def thrown_particle_scene(**values):
     return scene_from_particles(p, l0=THROW_L0, g=0.0, dt=THROW_DT, **values), top
 
 
+@pytest.mark.slow
 def test_fluid_leaving_the_domain_is_deactivated_counted_and_frozen():
     """The thrown particle becomes DEACTIVATED on the step that takes it past the
     domain (plus l0/2), that step's StepStats.left_domain counts it (and no other
@@ -163,6 +169,7 @@ def test_fluid_leaving_the_domain_is_deactivated_counted_and_frozen():
     assert np.array_equal(z["kind"][others], scene.particles.kind[others])  # nobody else changed kind
 
 
+@pytest.mark.slow
 def test_a_deactivated_particle_is_in_no_neighbour_list_after_its_step():
     from tmps.stepper import Solver
 
@@ -177,6 +184,7 @@ def test_a_deactivated_particle_is_in_no_neighbour_list_after_its_step():
     assert holders == []
 
 
+@pytest.mark.slow
 def test_run_manifest_counts_the_particles_that_left_the_domain(tmp_path):
     """Through the runner: a RuntimeWarning names the departure, the run finishes,
     and manifest.json's warnings.left_domain is 1; the last snapshot has it DEACTIVATED."""
@@ -189,6 +197,7 @@ def test_run_manifest_counts_the_particles_that_left_the_domain(tmp_path):
     assert last["kind"][top] == DEACTIVATED and np.sum(last["kind"] == DEACTIVATED) == 1
 
 
+@pytest.mark.slow
 def test_dam_break_hitting_the_corner_does_not_pass_through(scenes_dir, tmp_path):
     scene = load_scene(scenes_dir / "dam_break.py", overrides={"l0": 4e-3, "t_end": 0.35, "snapshot_every": 0.05})
     res = run(scene, tmp_path, progress=False)
@@ -200,6 +209,7 @@ def test_dam_break_hitting_the_corner_does_not_pass_through(scenes_dir, tmp_path
     assert read_series(tmp_path / "series.csv")["surge_front"].max() > 0.98 * L  # it did reach the corner
 
 
+@pytest.mark.slow
 def test_still_tank_for_5_s_stays_still_gains_no_energy_and_keeps_its_pressure(scenes_dir, tmp_path):
     """The free-surface issue's still-tank targets at the CI resolution l0 = 4 mm (the
     study at 2 and 1 mm is benchmarks/free_surface_study.py): u_max after 0.2 s below

@@ -84,6 +84,7 @@ def test_an_output_folder_under_a_regular_file_is_refused_in_one_line_before_any
     assert (tmp_path / "notes.txt").read_text() == "mine\n"
 
 
+@pytest.mark.slow
 def test_a_full_disk_mid_run_stops_in_one_line_keeps_every_file_and_resumes_bit_for_bit(
         reference, tmp_path, capsys, monkeypatch):
     out = tmp_path / "run"
@@ -114,6 +115,7 @@ def test_a_full_disk_mid_run_stops_in_one_line_keeps_every_file_and_resumes_bit_
     assert (out / "series.csv").read_text() == (reference / "series.csv").read_text()
 
 
+@pytest.mark.slow
 def test_a_full_disk_before_any_checkpoint_says_to_run_again(tmp_path, capsys, monkeypatch):
     out = tmp_path / "run"
     disk_full_on(monkeypatch, 1, lambda p: p.parent.name == "checkpoint")
@@ -129,6 +131,7 @@ def test_a_full_disk_before_any_checkpoint_says_to_run_again(tmp_path, capsys, m
     assert not (out / "checkpoint" / "state.npz").exists()
 
 
+@pytest.mark.slow
 def test_a_manifest_the_disk_refuses_at_the_end_is_no_silent_success(tmp_path, capsys, monkeypatch):
     """The run's last write, the manifest saying "finished", refused: exit 1 and one line; the
     manifest keeps its last complete version ("running"), the series and snapshots are there."""
@@ -181,6 +184,7 @@ def _png(path):
         Image.new("RGB", (4, 4)).save(tmp, format="PNG")
 
 
+@pytest.mark.slow
 def test_tmps_render_into_an_unwritable_folder_is_one_line(reference, tmp_path, capsys):
     (tmp_path / "plain").write_text("")
     from tmps.render.command import render_argv

@@ -42,6 +42,7 @@ def late(snaps):
     return [s for s in snaps if s["t"] >= T_AVG - 1e-9]
 
 
+@pytest.mark.slow
 def test_hydrostatic_pressure_matches_rho_g_h(staggered):
     scene, _, snaps = staggered
     rho_g_H = scene.info["rho_g_H"]
@@ -64,6 +65,7 @@ def test_hydrostatic_pressure_matches_rho_g_h(staggered):
     assert rel < 0.016, f"bottom-row mean off by {rel:.2%}"
 
 
+@pytest.mark.slow
 def test_hydrostatic_water_stays_at_rest(staggered):
     scene, out, snaps = staggered
     s = read_series(out / "series.csv")
@@ -73,6 +75,7 @@ def test_hydrostatic_water_stays_at_rest(staggered):
     assert s["max_speed"][settled].max() < 0.01 * np.sqrt(g * H)
 
 
+@pytest.mark.slow
 def test_hydrostatic_keeps_every_particle_in_the_tank(staggered):
     scene, _, snaps = staggered
     first, last = snaps[0], snaps[-1]
@@ -83,6 +86,7 @@ def test_hydrostatic_keeps_every_particle_in_the_tank(staggered):
     assert fluid[:, 0].min() > 0 and fluid[:, 0].max() < W and fluid[:, 1].min() > 0
 
 
+@pytest.mark.slow
 def test_paper_rule_flags_no_interior_particle_in_still_water(staggered):
     scene, _, snaps = staggered
     l0, H = scene.numerics.l0, scene.values["depth"]
@@ -103,6 +107,7 @@ def interior_noise(scene, snaps):
     return float(np.mean(stds))
 
 
+@pytest.mark.slow
 def test_staggered_lattice_is_quieter_than_square(staggered, square):
     """Paper III.3: the square lattice lets particles shift into denser packings,
     so its pressure is noisier than the staggered lattice's."""
@@ -129,6 +134,7 @@ def first_step_sinking(scenes_dir, **values):
     return -h["vel"][fluid][deep, 1].mean() / (scene.values["g"] * dt)
 
 
+@pytest.mark.slow
 def test_neumann_walls_carry_the_whole_weight_in_the_first_step(scenes_dir):
     """With the walls as unknowns (wall_pressure = solve) the first step's pressure carries about
     half of gravity (measured: 0.49 g dt of sinking left); with the projection's Neumann

@@ -63,10 +63,12 @@ def check_close_lists(solver, pos):
 
 
 @pytest.mark.parametrize("lattice", ["staggered", "square"])
+@pytest.mark.slow
 def test_neighbour_lists_equal_brute_force_on_lattice(lattice):
     check_lists(lattice_block(lattice, 1e-3, 0.03, 0.02), l0=1e-3, lattice=lattice)
 
 
+@pytest.mark.slow
 def test_neighbour_lists_equal_brute_force_on_random_positions():
     rng = np.random.default_rng(1)
     pos = rng.uniform(0.0, 0.02, size=(900, 2))
@@ -86,6 +88,7 @@ def moved_block(seed):
     return p, solver, moved
 
 
+@pytest.mark.slow
 def test_neighbour_list_rebuilds_after_skin_is_used_up():
     """Moving particles by more than skin/2 triggers a rebuild that equals brute force."""
     p, solver, moved = moved_block(2)
@@ -93,6 +96,7 @@ def test_neighbour_list_rebuilds_after_skin_is_used_up():
     assert got == brute_force(moved, p.kind <= 1, solver.const.r_list)
 
 
+@pytest.mark.slow
 def test_short_list_is_rebuilt_with_the_full_one_and_restored_from_a_checkpoint():
     """After a rebuild the short and close lists are cut again; a restored list gives the same ones."""
     p, solver, moved = moved_block(3)
@@ -135,6 +139,7 @@ def walk(solver, p, vel, dt, steps, lead):
     return nl.builds
 
 
+@pytest.mark.slow
 def test_a_led_list_holds_every_pair_within_reach_and_is_built_less_often():
     """The lead (a build at x + 2 dt u, shortened to 0.45 skin) keeps the Verlet guarantee, checked
     against brute force after every step, and a drift of 0.2 skin per step that needs a build every

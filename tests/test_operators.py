@@ -30,6 +30,7 @@ def make(lattice, weight, **values):
 
 
 @pytest.mark.parametrize("lattice,weight", CASES)
+@pytest.mark.slow
 def test_number_density_interior_equals_n0(lattice, weight):
     solver, pos, inner = make(lattice, weight)
     n = solver.state.pnd.to_numpy()
@@ -37,6 +38,7 @@ def test_number_density_interior_equals_n0(lattice, weight):
 
 
 @pytest.mark.parametrize("lattice,weight", CASES)
+@pytest.mark.slow
 def test_pressure_laplacian_of_quadratic_is_exact(lattice, weight):
     """-A phi = <lap phi> with phi = x^2 + 3 y^2 gives 2 + 6 = 8 (1/m^2 units of phi)."""
     solver, pos, inner = make(lattice, weight, compressibility=0.0)
@@ -49,6 +51,7 @@ def test_pressure_laplacian_of_quadratic_is_exact(lattice, weight):
 
 
 @pytest.mark.parametrize("lattice,weight", CASES)
+@pytest.mark.slow
 def test_viscosity_laplacian_of_quadratic_is_exact(lattice, weight):
     """acc = nu <lap u> with u = (x^2, -2 y^2), nu = 1: exact (2, -4)."""
     solver, pos, inner = make(lattice, weight, nu=1.0, g=0.0)
@@ -62,6 +65,7 @@ def test_viscosity_laplacian_of_quadratic_is_exact(lattice, weight):
 
 @pytest.mark.parametrize("gradient", sorted(correction.GRADIENTS))
 @pytest.mark.parametrize("lattice,weight", CASES)
+@pytest.mark.slow
 def test_pressure_gradient_of_linear_is_exact(lattice, weight, gradient):
     """grad (5 x - 7 y + 100) = (5, -7) in the interior, for the p_hat = min shift of
     eq. 4 and for the antisymmetric sum form (exact there since sum_j x_ij w / r^2 = 0
@@ -80,6 +84,7 @@ def test_pressure_gradient_of_linear_is_exact(lattice, weight, gradient):
 
 @pytest.mark.parametrize("cap", [0.0, 30.0])
 @pytest.mark.parametrize("lattice", ["staggered", "square"])
+@pytest.mark.slow
 def test_stiffness_share_keeps_the_sum_gradient_of_linear_exact(lattice, cap):
     """The tmps scheme's gradient (``gradient_stiffness``): the pressure split into s = min(p, cap)
     through re/r - 1 and p - s through 1 - r^2/re^2, each normalised by its own n0, is still exact
@@ -98,6 +103,7 @@ def test_stiffness_share_keeps_the_sum_gradient_of_linear_exact(lattice, cap):
 
 
 @pytest.mark.parametrize("lattice", ["staggered", "square"])
+@pytest.mark.slow
 def test_divergence_of_linear_velocity_is_exact(lattice):
     """<div u> of u = (3 x, -y) is 2 (the mixed source term's divergence)."""
     solver, pos, inner = make(lattice, "classic")
@@ -110,6 +116,7 @@ def test_divergence_of_linear_velocity_is_exact(lattice):
 
 @pytest.mark.parametrize("weight", ["paper", "classic"])
 @pytest.mark.parametrize("free_surface", sorted(pressure.FREE_SURFACES))
+@pytest.mark.slow
 def test_pair_cache_gives_the_divergence_matrix_and_gradient_of_the_direct_sums(weight, free_surface):
     """The one walk that builds the divergence, the matrix and the pair cache (w / r^2 of every list
     slot) gives the divergence and the matrix of the separate kernels, and through the cache the

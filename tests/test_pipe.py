@@ -18,6 +18,7 @@ def pipe(tmp_path_factory, scenes_dir):
     return scene, read_series(out / "series.csv")
 
 
+@pytest.mark.slow
 def test_column_rises_from_the_lower_end(pipe):
     scene, s = pipe
     t, L, v = s["t"], s["column_length"], s["pipe_mean_velocity"]
@@ -29,6 +30,7 @@ def test_column_rises_from_the_lower_end(pipe):
     assert L[np.argmin(abs(t - 0.1))] > 0.75 * scene.info["column_length_eq"]
 
 
+@pytest.mark.slow
 def test_column_overshoots_the_tank_level(pipe):
     """The pipe's surface rises above the surface outside (both measured from the floor)."""
     scene, s = pipe
@@ -37,6 +39,7 @@ def test_column_overshoots_the_tank_level(pipe):
     assert s["column_length"].max() > scene.info["column_length_eq"] + 6 * scene.values["l0"]  # measured 11.5 l0; 1.9x
 
 
+@pytest.mark.slow
 def test_column_turns_and_falls_before_half_a_second(pipe):
     scene, s = pipe
     t, v, L = s["t"], s["pipe_mean_velocity"], s["column_length"]
@@ -46,6 +49,7 @@ def test_column_turns_and_falls_before_half_a_second(pipe):
     assert L[-1] < L.max() - 9 * scene.values["l0"]  # and the column has come down (measured 17.6 l0; 2x)
 
 
+@pytest.mark.slow
 def test_drive_pressure_difference_is_large_early_and_decays(pipe):
     """p_outside - p_inside drives the rise (paper VI): positive while the column accelerates."""
     scene, s = pipe

@@ -39,6 +39,7 @@ def runs(scenes_dir, tmp_path_factory):
     return scene, out32, out64
 
 
+@pytest.mark.slow
 def test_f32_run_is_a_single_precision_run(runs):
     _, out32, out64 = runs
     m32 = json.loads((out32 / "manifest.json").read_text())
@@ -51,6 +52,7 @@ def test_f32_run_is_a_single_precision_run(runs):
     assert not np.array_equal(pos32, snapshots(out64)[-1]["pos"])
 
 
+@pytest.mark.slow
 def test_f32_hydrostatic_pressure_agrees_with_f64(runs):
     """Per particle, at every snapshot: RMS of p_f32 - p_f64 within 6e-6 rho g H.
 

@@ -1,5 +1,6 @@
 """Runs as a user sees them: determinism, interruption and resume, failure handling."""
 
+import pytest
 import json
 import signal
 import subprocess
@@ -25,6 +26,7 @@ def assert_same_state(a, b):
         assert np.array_equal(a[k], b[k]), k
 
 
+@pytest.mark.slow
 def test_two_identical_runs_give_identical_snapshots(scenes_dir, tmp_path):
     outs = []
     for name in ("a", "b"):
@@ -42,6 +44,7 @@ def cli(*args, **kw):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
 
 
+@pytest.mark.slow
 def test_sigterm_mid_run_keeps_outputs_and_resumes_bit_for_bit(scenes_dir, tmp_path):
     scene = str(scenes_dir / "hydrostatic.py")
     args = ["--l0", "4e-3", "--t-end", "1.5", "--snapshot-every", "0.25", "--checkpoint-every", "0.05"]

@@ -59,6 +59,7 @@ def test_scheme_layers_resolve_in_order_and_a_set_switch_is_recorded_as_overridd
         resolve(spec, {"scheme": "nonesuch"})
 
 
+@pytest.mark.slow
 def test_run_scheme_flag_is_recorded_in_the_manifest(tmp_path, capsys):
     out = tmp_path / "run"
     rc = main(["run", "scenes/hydrostatic.py", "--scheme", "smooth", "--set", "collision=false", "--t-end", "0.002",

@@ -40,6 +40,7 @@ def unknown_system(solver):
     return A[unk][:, unk].tocsc(), b[unk], unk
 
 
+@pytest.mark.slow
 def test_pressure_matrix_is_symmetric():
     solver = stepped_solver(small_tank())
     A, _, _ = unknown_system(solver)
@@ -55,6 +56,7 @@ PRECONDS = pytest.mark.parametrize("precond", list(SOLVERS))
 
 
 @PRECONDS
+@pytest.mark.slow
 def test_cg_matches_spsolve_to_1e8(precond):
     solver = stepped_solver(small_tank(cg_tol=1e-12, **SOLVERS[precond]))
     A, b, unk = unknown_system(solver)
@@ -65,6 +67,7 @@ def test_cg_matches_spsolve_to_1e8(precond):
 
 
 @PRECONDS
+@pytest.mark.slow
 def test_cg_reports_iterations_and_true_residual(precond):
     solver = stepped_solver(small_tank(cg_tol=1e-6, **SOLVERS[precond]))
     A, b, unk = unknown_system(solver)
@@ -76,12 +79,14 @@ def test_cg_reports_iterations_and_true_residual(precond):
 
 
 @PRECONDS
+@pytest.mark.slow
 def test_cg_stops_at_iteration_cap(precond):
     solver = stepped_solver(small_tank(cg_tol=1e-14, cg_max_iter=5, **SOLVERS[precond]), steps=1)
     assert solver.last.cg_iterations == 5
     assert solver.last.cg_residual > 1e-14
 
 
+@pytest.mark.slow
 def test_ssor_and_jacobi_reach_the_same_solution():
     """Both preconditioners solve the same system to the same x within the tolerance."""
     ref = stepped_solver(small_tank(cg_tol=1e-12, precond="jacobi"), steps=1)
@@ -95,6 +100,7 @@ def test_ssor_and_jacobi_reach_the_same_solution():
     assert np.linalg.norm(x - x_ref) <= 1e-12 * np.linalg.norm(x_ref)
 
 
+@pytest.mark.slow
 def test_deflation_coarse_matrix_is_z_transpose_a_z():
     """The deflated solve's coarse space (kernels/linsolve_deflated.py): every unknown lies in one
     cell aggregate of side r_lap (no other row in one), A Z as stored equals the host's A Z, the
@@ -140,6 +146,7 @@ def _pipe_on_a_shifted_grid(scenes_dir, shift=0.5):
     return scene
 
 
+@pytest.mark.slow
 def test_coarse_cells_hold_every_matrix_pair_on_a_shifted_grid(scenes_dir, monkeypatch):
     """Every pair of the pressure matrix lies in adjacent coarse cells, so the deflation keeps its
     coarse space, also where lattice pairs exactly r_lap apart (kept by round-off, r^2 < r_lap^2)
@@ -198,6 +205,7 @@ def test_health_warns_once_when_the_coarse_space_is_dropped():
     assert health.warned["coarse_dropped"] == 2
 
 
+@pytest.mark.slow
 def test_deflation_cuts_the_iterations_and_keeps_the_solution():
     """Deflation removes the coarse, slow error from the SSOR CG: on the small tank's second
     step (600 unknowns) it needs under 2/3 of the iterations of SSOR alone (measured 12 against
@@ -214,6 +222,7 @@ def test_deflation_cuts_the_iterations_and_keeps_the_solution():
     assert np.linalg.norm(x_a - x_b) <= 100 * tol * np.linalg.norm(x_a)
 
 
+@pytest.mark.slow
 def test_auto_omega_relaxes_less_with_the_deflation():
     """omega = 0 (the default) picks 1.0 for the deflated CG and 1.4 for SSOR alone, because
     each is where that solver needs fewer iterations: over 20 steps of the small tank the deflated
@@ -241,6 +250,7 @@ def test_auto_omega_relaxes_less_with_the_deflation():
 
 
 @pytest.mark.parametrize("tol", [1e-6, 1e-12])
+@pytest.mark.slow
 def test_parallel_cg_reaches_the_serial_solution_within_the_tolerance(tol):
     """The parallel path (kernels/linsolve_parallel.py), what GPU backends run, here on the CPU.
     The parallel Jacobi CG solves the same system as the serial Jacobi CG: the same
@@ -260,6 +270,7 @@ def test_parallel_cg_reaches_the_serial_solution_within_the_tolerance(tol):
     assert abs(np.linalg.norm(b - A @ x) / np.linalg.norm(b) - par.last.cg_residual) <= 1e-9
 
 
+@pytest.mark.slow
 def test_parallel_cg_is_deterministic():
     """Fixed-order reductions: two runs of three steps agree bit for bit."""
     a = stepped_solver(small_tank(cg_path="parallel"), steps=3)
@@ -268,12 +279,14 @@ def test_parallel_cg_is_deterministic():
     assert np.array_equal(a.state.pos.to_numpy(), b.state.pos.to_numpy())
 
 
+@pytest.mark.slow
 def test_parallel_cg_stops_at_iteration_cap():
     solver = stepped_solver(small_tank(cg_tol=1e-14, cg_max_iter=5, cg_path="parallel"), steps=1)
     assert solver.last.cg_iterations == 5
     assert solver.last.cg_residual > 1e-14
 
 
+@pytest.mark.slow
 def test_fluid_without_free_surface_neither_fails_nor_hangs():
     """A lidded, full tank: no Dirichlet row anywhere.  The compressibility term
     keeps A definite and the solve converges; without it (alpha = 0, A singular)

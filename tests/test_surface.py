@@ -21,6 +21,7 @@ def depth_from_edge(pos):
     return np.min(np.concatenate([pos - lo, hi - pos], axis=1), axis=1)
 
 
+@pytest.mark.slow
 def test_still_block_surface_is_its_outer_layers_only():
     """Both rules flag the outer layer of a perfect block and nothing deeper than 2.1 l0."""
     p = lattice_block("staggered", L0, 0.03, 0.03)
@@ -31,6 +32,7 @@ def test_still_block_surface_is_its_outer_layers_only():
         assert not f[depth > 2.1 * L0].any(), rule
 
 
+@pytest.mark.slow
 def test_paper_rule_misjudges_fewer_interior_particles_than_classic_rule():
     """Jitter the block by 0.05 l0: the classic rule n* < 0.97 n0 flags interior
     particles (the misjudgement the paper fixes); the paper's rule, which needs a
@@ -55,6 +57,7 @@ def test_paper_rule_misjudges_fewer_interior_particles_than_classic_rule():
 
 
 @pytest.mark.parametrize("lattice", ["staggered", "square"])
+@pytest.mark.slow
 def test_quadrant_rule_flags_the_outer_layer_of_a_still_block(lattice):
     p = lattice_block(lattice, L0, 0.03, 0.03)
     f = flags(p, "quadrant", lattice=lattice)
@@ -62,6 +65,7 @@ def test_quadrant_rule_flags_the_outer_layer_of_a_still_block(lattice):
 
 
 @pytest.mark.parametrize("lattice", ["staggered", "square"])
+@pytest.mark.slow
 def test_quadrant_rule_flags_no_particle_deeper_than_the_annulus_reach(lattice):
     """A particle deeper than quad_outer = 4 l0 has a full annulus in every quadrant."""
     p = lattice_block(lattice, L0, 0.03, 0.03)
@@ -79,6 +83,7 @@ def quadrant_would_flag(pos, i, r_in, r_out, quad_min):
     return min(q) <= quad_min
 
 
+@pytest.mark.slow
 def test_with_the_quadrant_rule_wall_particles_use_the_density_rule():
     """In a 30 x 20 mm tank (l0 = 1 mm): every wall particle's flag is n* < beta n0.
     The annulus test would flag most of them (the dummy layers end one

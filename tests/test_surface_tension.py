@@ -104,6 +104,7 @@ def test_curvature_of_three_points_on_a_circle_is_one_over_its_radius():
     assert k[m] == 0.0
 
 
+@pytest.mark.slow
 def test_force_on_a_ring_of_surface_particles_points_to_the_centre_with_the_laplace_pressure():
     """A ring of N fluid particles, chords l0, all flagged surface: every particle's
     partners are its two ring neighbours, the force points to the centre with
@@ -167,6 +168,7 @@ def test_spreading_beneath_the_surface_conserves_the_total_force():
     assert d.max() < solver.const.r_grad
 
 
+@pytest.mark.slow
 def test_surface_tension_is_deterministic():
     """Two calls on the same state give bit-identical accelerations (gathers, no atomics)."""
     scene = load_scene_droplet(shape="ellipse", l0=0.5e-3)
@@ -178,6 +180,7 @@ def test_surface_tension_is_deterministic():
     assert np.array_equal(a, b) and np.abs(a).max() > 0
 
 
+@pytest.mark.slow
 def test_scene_without_surface_tension_runs_no_surface_tension_stage(tmp_path):
     """surface_tension=false: sigma = 0 in the physics and the runner times no
     surface_tension stage; with it on, the stage runs."""
@@ -217,6 +220,7 @@ def laplace_ratio(scene, s, t_from):
 
 
 @pytest.mark.parametrize("curvature", ["corrected", "morris"])
+@pytest.mark.slow
 def test_csf_kernels_match_their_numpy_twin_on_the_initial_drop(curvature):
     """st_model = csf: the device kernels' acceleration on the initial circle (R = 10 l0) equals
     the host twin ``csf_force_on_lattice`` (the one the calibration chi is computed with) divided
@@ -287,6 +291,7 @@ def test_csf_calibration_is_the_band_integral_and_spreads_little_over_lattice_ci
             assert abs(inward / chi_m - 1.0) < 0.10, (lattice, radius, inward / chi_m)
 
 
+@pytest.mark.slow
 def test_drop_of_water_holds_together_and_stays_still_for_half_a_second(tmp_path_factory):
     """The droplet scene's defaults (csf, nu = 1e-6, spp, dt an eighth of the capillary limit), a
     circle at R = 10 l0 (l0 = 0.5 mm) for 0.5 s: no particle beyond R + 3 l0 from the centroid
@@ -306,6 +311,7 @@ def test_drop_of_water_holds_together_and_stays_still_for_half_a_second(tmp_path
     assert abs(ratio - 1.0) < 0.20, ratio
 
 
+@pytest.mark.slow
 def test_elliptic_drop_of_water_oscillates_about_the_circle_as_a_liquid(tmp_path_factory):
     """The droplet scene's defaults (csf, nu = 1e-6), aspect 1.15 at R = 10 l0 for 0.3 s (2.8
     periods): a damped cosine fitted to the deformation oscillates about the circle, its mean
@@ -331,6 +337,7 @@ def test_elliptic_drop_of_water_oscillates_about_the_circle_as_a_liquid(tmp_path
     assert abs(ratio - 1.0) < 0.25, ratio
 
 
+@pytest.mark.slow
 def test_circular_drop_interior_pressure_matches_laplace_within_10_percent_at_30_particles_per_radius(
         tmp_path_factory):
     """Mean interior pressure (fluid deeper than 3 l0), averaged over 0.018 to 0.025 s
@@ -343,6 +350,7 @@ def test_circular_drop_interior_pressure_matches_laplace_within_10_percent_at_30
     assert abs(ratio - 1.0) < 0.10, f"p_int / (sigma/R) = {ratio:.3f}"
 
 
+@pytest.mark.slow
 def test_laplace_pressure_error_falls_at_first_order_and_extrapolates_to_sigma_over_r(tmp_path_factory):
     """R = 10 l0 and 20 l0: the error halves (first order) and the Richardson extrapolation
     2 p(20) - p(10) is within 4.5 % of sigma / R.  Measured on round-off twins: on an Intel
@@ -361,6 +369,7 @@ def test_laplace_pressure_error_falls_at_first_order_and_extrapolates_to_sigma_o
     assert abs(2 * p20 - p10 - 1.0) < 0.045, (p10, p20)
 
 
+@pytest.mark.slow
 def test_square_drop_relaxes_toward_a_circle(tmp_path_factory):
     """The square (side sqrt(pi) R) rounds off: over 0.04-0.06 s, once it has rounded, the
     boundary perimeter has fallen by at least 75 % of the ideal 11.4 % (4 sqrt(pi) R -> 2 pi R;
@@ -383,6 +392,7 @@ def test_square_drop_relaxes_toward_a_circle(tmp_path_factory):
     assert P[1:].max() <= P0 * 1.005
 
 
+@pytest.mark.slow
 def test_elliptic_drop_oscillates_in_the_n2_mode_at_the_capillary_frequency(tmp_path_factory):
     """Aspect b/a = 1.15 (deformation 0.14), R = 30 l0, nu = 5e-5: a damped cosine
     fitted to (<x^2> - <y^2>) / (<x^2> + <y^2>) over 0.16 s (1.5 periods) gives

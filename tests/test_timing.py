@@ -45,6 +45,7 @@ def test_a_stage_entered_twice_accumulates_its_time():
     assert all(v == 0.0 for v in T.total.values())
 
 
+@pytest.mark.slow
 def test_manifest_stage_seconds_name_every_stage_and_sum_to_at_most_the_wall_time(scenes_dir, tmp_path):
     """A short run (30 steps, stages timed after step 10): every name of STAGES is
     in stage_seconds, the stages every step runs took time, and the stages
