@@ -183,7 +183,7 @@ def build(p):
     }
     return make_scene(NAME, vars(p), particles, domain, observables=observables,
                       u_ref=math.sqrt(2 * p.g * (p.depth - y_low)), info=info, predictions=predictions,
-                      error_metric=column_length_error)
+                      error_metric=column_length_error, **column_summary(L_eq))
 
 
 def build_general(p):
@@ -276,7 +276,19 @@ def build_general(p):
                                         "(|n| < w/4) above the lower end, + pitch/2"}
     return make_scene(NAME, vars(p), particles, domain, observables=observables,
                       u_ref=math.sqrt(2 * p.g * (p.depth - y_low)), info=info, predictions=predictions,
-                      error_metric=column_length_error)
+                      error_metric=column_length_error, **column_summary(float(L_eq)))
+
+
+def column_summary(L_rest: float) -> dict:
+    """tmps study's key figures of a run (``summary``): the column's first peak and its time,
+    its first period, its second maximum (``observables.first_swings`` about the rest length
+    L_rest, m); the first period is drawn against the rigid-column estimate."""
+    def summary(series: dict) -> dict:
+        f = obs.first_swings(series["t"], series["column_length"], L_rest)
+        return {"first_peak_m": f["first_peak"], "first_peak_t_s": f["first_peak_t"],
+                "first_period_s": f["first_period"], "second_max_m": f["second_max"]}
+
+    return {"summary": summary, "summary_predictions": {"first_period_s": "rigid_column_period_s"}}
 
 
 def column_length_error(series: dict, ref: dict) -> dict:

@@ -134,3 +134,47 @@ class LevelProbe:
     def __call__(self, state: dict) -> float:
         return strip_surface(state, self.x - self.half_width, self.x + self.half_width, self.y0, self.gap,
                              self.half_pitch)
+
+
+def first_swings(t: np.ndarray, y: np.ndarray, rest: float) -> dict[str, float]:
+    """The first swings of a series ``y(t)`` that starts below ``rest``, rises through it,
+    overshoots and oscillates about it (a column in a pipe, a U-tube's level):
+
+    ``first_peak``, ``first_peak_t``: the largest value before the first fall back through ``rest``;
+    ``first_period``: twice the time between that fall and the next rise through ``rest`` (the
+    series crosses ``rest`` at its fastest, so particle noise hardly moves these times);
+    ``second_max``: the largest value after that rise, up to the next fall (or the end).
+
+    Taken on ``y`` smoothed by a running median of 5 samples: a splash that leaves the column's
+    top and rejoins it moves the measured top for a sample or two (examples/pipe_width_worksheet.py).
+    A figure the series does not reach (it ends first, or a maximum is its last sample, still
+    rising) is nan."""
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    nan = float("nan")
+    out = {"first_peak": nan, "first_peak_t": nan, "first_period": nan, "second_max": nan}
+    if y.size < 3:
+        return out
+    ys = np.median(np.lib.stride_tricks.sliding_window_view(np.pad(y, 2, mode="edge"), 5), axis=1)
+
+    def first(cond, start):  # the first index >= start where cond holds, or None
+        k = np.nonzero(cond[start:])[0]
+        return start + int(k[0]) if k.size else None
+
+    i_above = first(ys > rest, 0)
+    if i_above is None:
+        return out
+    i_down = first(ys < rest, i_above)
+    i_peak = i_above + int(np.argmax(ys[i_above:i_down]))
+    if i_down is not None or i_peak < ys.size - 1:
+        out["first_peak"], out["first_peak_t"] = float(ys[i_peak]), float(t[i_peak])
+    if i_down is None:
+        return out
+    i_up = first(ys > rest, i_down)
+    if i_up is None:
+        return out
+    out["first_period"] = 2.0 * float(t[i_up] - t[i_down])
+    i_down2 = first(ys < rest, i_up)
+    i_max = i_up + int(np.argmax(ys[i_up:i_down2]))
+    if i_down2 is not None or i_max < ys.size - 1:
+        out["second_max"] = float(ys[i_max])
+    return out

@@ -50,6 +50,10 @@ class Scene:
     predictions: dict[str, float] = field(default_factory=dict)  # the scene's analytic answers, SI, unit in the name
     # (series, reference series) -> {"error": relative error, ...}: what ``tmps bench`` reports for this scene
     error_metric: Callable[[dict, dict], dict] | None = None
+    # series -> {figure: value}: a run's key figures, the columns of ``tmps study``'s table (tmps/study.py)
+    summary: Callable[[dict], dict] | None = None
+    # figure -> the name in ``predictions`` it is to be compared with (drawn in the study's plots)
+    summary_predictions: dict[str, str] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict)  # derived geometry etc. for the manifest
 
 
