@@ -1,4 +1,4 @@
-"""Command line: ``tmps run``, ``tmps render``, ``tmps bench``.
+"""Command line: ``tmps run``, ``tmps render``, ``tmps bench``, ``tmps study``.
 
     tmps run SCENE.py [--out DIR] [--t-end S] [--l0 M] [--dt S|auto] [--preset NAME] [--scheme NAME]
                       [--set NAME=VALUE ...] [--snapshot-every S] [--arch ARCH] [--force]
@@ -229,7 +229,11 @@ def main(argv: list[str] | None = None) -> int:
 
         bp = sub.add_parser("bench", help="speed against accuracy over a list of settings; solver against scipy")
         add_bench_arguments(bp)
-        commands.update(render=render_command, bench=bench_command)
+        from .study import add_study_arguments, study_command
+
+        sp = sub.add_parser("study", help="the full grid of runs over some parameters: a table and plots")
+        add_study_arguments(sp)
+        commands.update(render=render_command, bench=bench_command, study=study_command)
     args = parser.parse_args(argv)
     try:
         return commands[args.command](args)
