@@ -153,3 +153,25 @@ def test_cluster_of_two_workers_gives_the_local_table(local_study, tmp_path, mon
     got = read_rows(out)
     strip = lambda rows: [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]  # noqa: E731
     assert len(want) == 2 and strip(got) == strip(want)
+
+
+@pytest.mark.slow
+def test_lesson_notebook_runs_top_to_bottom_at_ci_size(tmp_path, monkeypatch):
+    """examples/pipe_width_lesson.ipynb through nbclient, its parameters cell at a CI size
+    (two widths, 0.3 s: the column's first rise and peak); stored without outputs."""
+    nbformat = pytest.importorskip("nbformat", reason="the test extra's nbformat is not installed")
+    nbclient = pytest.importorskip("nbclient", reason="the test extra's nbclient is not installed")
+    pytest.importorskip("ipykernel", reason="the test extra's ipykernel is not installed")
+    path = ROOT / "examples" / "pipe_width_lesson.ipynb"
+    nb = nbformat.read(path, as_version=4)
+    assert all(not c.get("outputs") and not c.get("execution_count") for c in nb.cells if c.cell_type == "code")
+    (params,) = [c for c in nb.cells if "parameters" in c.metadata.get("tags", [])]
+    params.source = (f"SCENE = {str(ROOT / 'scenes' / 'pipe_in_tank.py')!r}\nOUT = {str(tmp_path)!r}\n"
+                     "WIDTHS = [0.010, 0.014]\nT_END = 0.3\nMY_WIDTH = 0.012")
+    monkeypatch.setenv("PYTHONPATH", str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))  # this tmps
+    nbclient.NotebookClient(nb, timeout=120, kernel_name="python3",
+                            resources={"metadata": {"path": str(ROOT / "examples")}}).execute()
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    assert not [o for o in outputs if o.output_type == "error"]
+    assert sum("image/png" in o.get("data", {}) for o in outputs) >= 3  # the frame, the curves, the class's run
+    assert (tmp_path / "study" / "study.csv").is_file() and (tmp_path / "mine" / "manifest.json").is_file()

@@ -503,14 +503,15 @@ def _execute(mod, scene: Path, points: list[Point], preset, out: Path, jobs, cli
 
         futs = {client.submit(run_task, run_args(scene, p, preset), pure=False, key=f"tmps-run-{p.label}-{uuid.uuid4().hex[:8]}"): p
                 for p in todo}
-        for fut in dask_completed(futs):
-            p = futs[fut]
-            try:
-                records[p.label] = fut.result()
-            except Exception as e:  # the worker died, or the task could not run there
-                records[p.label] = {"rc": -1, "stderr": f"the cluster's task failed: {type(e).__name__}: {e}",
-                                    "wall_s": 0.0}
-            bar.show(p.label, _status(p), records[p.label]["wall_s"])
+        with client.as_current():  # the client as_completed talks to (it is not made the default)
+            for fut in dask_completed(list(futs)):
+                p = futs[fut]
+                try:
+                    records[p.label] = fut.result()
+                except Exception as e:  # the worker died, or the task could not run there
+                    records[p.label] = {"rc": -1, "stderr": f"the cluster's task failed: {type(e).__name__}: {e}",
+                                        "wall_s": 0.0}
+                bar.show(p.label, _status(p), records[p.label]["wall_s"])
     elif todo:
         cores = core_queue(width) if width > 1 else None
         env = _local_env()
