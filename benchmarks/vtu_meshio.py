@@ -68,6 +68,23 @@ def write_hand(path: Path, s: dict) -> None:
     write_vtu(path, s["pos"], s["vel"], s["p"], s["n"], s["kind"], s["surface"], t=s["t"])
 
 
+def write_hand_no_fsync(path: Path, s: dict) -> None:
+    """The hand-written writer with meshio's row's atomic write (``atomic_path``: a rename, no
+    fsync), so the two rows differ only in the writer."""
+    import tmps.outputs.vtk as vtk_mod
+
+    def no_fsync(p, data):
+        with atomic_path(p) as tmp:
+            tmp.write_bytes(data)
+
+    keep = vtk_mod.atomic_write_bytes
+    vtk_mod.atomic_write_bytes = no_fsync
+    try:
+        write_hand(path, s)
+    finally:
+        vtk_mod.atomic_write_bytes = keep
+
+
 def check(path: Path, s: dict) -> str:
     """What meshio's reader (and tmps's) read back: 'same' where every field is the written one."""
     import meshio
@@ -108,6 +125,8 @@ def main(argv=None) -> int:
     s = snapshot(args.preset)
     out = Path(args.out)
     writers = [("tmps/outputs/vtk.py (binary base64, uncompressed)", "hand.vtu", lambda p: write_hand(p, s)),
+               ("tmps/outputs/vtk.py, rename without fsync (as the meshio rows)", "hand_nofsync.vtu",
+                lambda p: write_hand_no_fsync(p, s)),
                ("meshio binary, uncompressed", "meshio_raw.vtu", lambda p: write_meshio(p, s, None)),
                ("meshio binary, zlib", "meshio_zlib.vtu", lambda p: write_meshio(p, s, "zlib"))]
     print(f"{len(s['pos'])} particles (pipe_in_tank --preset {args.preset}), meshio {meshio.__version__}, "
