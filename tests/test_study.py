@@ -139,6 +139,7 @@ def test_failed_run_is_a_row_with_its_reason_and_the_study_goes_on(tmp_path, cap
     assert rows["0.05"]["status"] == "failed" and rows["0.05"]["reason"]
 
 
+@pytest.mark.slow  # a LocalCluster's start and two more runs: about 30 s on the 2-core machine
 def test_cluster_of_two_workers_gives_the_local_table(local_study, tmp_path, monkeypatch):
     pytest.importorskip("distributed", reason="the cluster extra (dask[distributed]) is not installed")
     from distributed import LocalCluster

@@ -385,10 +385,7 @@ def _fmt(v) -> str:
 def plot_study(rows: list[dict], axes: list[str], figures: list[str], pairs: dict[str, str], out: Path) -> list[Path]:
     """plots/vs_<axis>.png for each grid axis: a panel per figure against that axis, a line per
     combination of the other axes' values; the prediction paired with a figure dashed."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot: the backend of a notebook's kernel stays as it is
 
     from .outputs.files import atomic_path
 
@@ -405,7 +402,8 @@ def plot_study(rows: list[dict], axes: list[str], figures: list[str], pairs: dic
             groups.setdefault(tuple(r[a] for a in others), []).append(r)
         ncol = min(2, len(figures))
         nrow = math.ceil(len(figures) / ncol)
-        fig, axs = plt.subplots(nrow, ncol, figsize=(5.2 * ncol, 3.4 * nrow), squeeze=False)
+        fig = Figure(figsize=(5.2 * ncol, 3.4 * nrow))
+        axs = fig.subplots(nrow, ncol, squeeze=False)
         for k, name in enumerate(figures):
             ax = axs[k // ncol][k % ncol]
             for c, (key, rs) in enumerate(groups.items()):
@@ -428,11 +426,8 @@ def plot_study(rows: list[dict], axes: list[str], figures: list[str], pairs: dic
         fig.suptitle(f"the key figures against {axis} (dashed: the scene's prediction)", fontsize=10)
         fig.tight_layout()
         path = out / "plots" / f"vs_{axis}.png"
-        try:
-            with atomic_path(path) as tmp:
-                fig.savefig(tmp, dpi=100)
-        finally:
-            plt.close(fig)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=100)
         written.append(path)
     return written
 
