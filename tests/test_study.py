@@ -84,6 +84,7 @@ def local_study(tmp_path_factory):
     return rc, out, read_rows(out) if rc == 0 else []
 
 
+@pytest.mark.slow  # real runs of the pipe: 40-55 s on the 2-core machine
 def test_study_makes_a_run_folder_a_row_and_plots_for_every_grid_point(local_study):
     rc, out, _ = local_study
     assert rc == 0
@@ -103,6 +104,7 @@ def test_study_makes_a_run_folder_a_row_and_plots_for_every_grid_point(local_stu
     assert (out / "plots" / "vs_pipe_bottom.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow  # real runs of the pipe: 40-55 s on the 2-core machine
 def test_second_call_runs_only_the_new_grid_points_and_sets_aside_a_changed_run(local_study, capsys):
     rc, out, _ = local_study
     assert rc == 0
@@ -127,6 +129,7 @@ def test_second_call_runs_only_the_new_grid_points_and_sets_aside_a_changed_run(
     assert kept["versions"]["tmps"] == "0.0.1"
 
 
+@pytest.mark.slow  # real runs of the pipe: 40-55 s on the 2-core machine
 def test_failed_run_is_a_row_with_its_reason_and_the_study_goes_on(tmp_path, capsys):
     out = tmp_path / "study"
     # dt = 0.05 s at l0 = 4 mm: the column blows up in its first steps (the health check stops it)
