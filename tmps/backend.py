@@ -27,6 +27,9 @@ refuses different ones.
 from __future__ import annotations
 
 import os
+import time
+import warnings
+from pathlib import Path
 from dataclasses import dataclass
 
 ARCHS = ("cpu", "cuda", "vulkan", "metal", "gpu")
@@ -92,6 +95,7 @@ def init(arch: str | None = None, precision: str = "f64", threads: int | None = 
         kernel_profiler=bool(profiler),
         fast_math=bool(fast_math),
     )
+    clear_stale_cache_lock()
     if arch == "cpu" and threads is not None:
         kwargs["cpu_max_num_threads"] = int(threads)
         if int(threads) == 1:
@@ -104,6 +108,45 @@ def init(arch: str | None = None, precision: str = "f64", threads: int | None = 
             "(Taichi fell back to the CPU); use --arch cpu")
     _current = wanted
     return _current
+
+
+STALE_LOCK_S = 120.0  # s; Taichi holds its cache lock only while it reads or writes the cache's index
+
+
+def cache_dir() -> Path:
+    """Taichi's offline-cache folder (``$TI_OFFLINE_CACHE_FILE_PATH``, else Taichi's default)."""
+    base = os.environ.get("TI_OFFLINE_CACHE_FILE_PATH") or os.path.join(os.path.expanduser("~"), ".cache", "taichi")
+    return Path(base) / "ticache"
+
+
+def clear_stale_cache_lock(now: float | None = None) -> bool:
+    """Remove Taichi's offline-cache lock file where it is older than ``STALE_LOCK_S``, with one
+    warning line; return whether one was removed.
+
+    Why: Taichi 1.7 takes ``ticache/ticache.lock`` (created exclusively) around each read and
+    write of the cache's index and deletes it afterwards.  A process killed in between (a kill
+    at a timeout, a machine that lost power) leaves the file behind, and every later process
+    then fails to take the lock, prints "Lock ... failed", and compiles every kernel from
+    scratch: measured here, a one-step dam-break process took 9.1-9.5 s with a lock left over
+    from a killed run and 5.4 s once it was gone (the other runs on the machine at the time
+    slowed both).  A live holder keeps the file for milliseconds, so one older than two
+    minutes has no holder."""
+    lock = cache_dir() / "ticache.lock"
+    try:
+        age = (time.time() if now is None else now) - lock.stat().st_mtime
+    except OSError:
+        return False
+    if age < STALE_LOCK_S:
+        return False
+    try:
+        lock.unlink()
+    except OSError as e:
+        warnings.warn(f"Taichi's cache lock {lock} is {age:.0f} s old and could not be removed ({e.strerror}); "
+                      "every kernel will be compiled afresh until it is deleted", RuntimeWarning, stacklevel=2)
+        return False
+    warnings.warn(f"removed Taichi's cache lock {lock}, left {age:.0f} s ago by a process that did not finish; "
+                  "without it every kernel would be compiled afresh", RuntimeWarning, stacklevel=2)
+    return True
 
 
 def pin_to_one_core() -> int | None:
