@@ -101,13 +101,13 @@ class Solver:
                                        self.phys.gravity)
         self.surface_tension = None  # stage 2a exists only where the scene has surface tension
         if self.phys.sigma > 0:
-            from .surface_tension import SurfaceTension
+            from .surface_tension import make_tension
 
-            tn = self.num.tension
-            self.surface_tension = SurfaceTension(self.state.count, c, self.phys.sigma, self.num.radii.re_st,
-                                                  self.num.l0, self.wk, model=tn.model, re_csf=tn.re_csf,
-                                                  re_csf_smooth=tn.re_csf_smooth, csf_curvature=tn.csf_curvature,
-                                                  lattice=self.num.radii.lattice)
+            tn = self.num.tension  # one stage class per model, only its fields allocated
+            self.surface_tension = make_tension(self.state.count, c, self.phys.sigma, self.num.radii.re_st,
+                                                self.num.l0, self.wk, model=tn.model, re_csf=tn.re_csf,
+                                                re_csf_smooth=tn.re_csf_smooth, csf_curvature=tn.csf_curvature,
+                                                lattice=self.num.radii.lattice)
         self.last = StepStats()
         self._budget = ti.field(ti.f64, 4)  # EnergyBudget's four figures, summed on the device
         self._budget_host = EnergyBudget()  # their values after the last step (``boundary_and_health``)

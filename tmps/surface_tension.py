@@ -17,9 +17,11 @@ csf    the continuum surface force (Brackbill, Kothe and Zemach 1992) on the
        viscosity (benchmarks/results/free_surface/FINDINGS_csf_drop.md), with
        dt at most an eighth of the capillary limit (``capillary_factor``).
 
-The Solver builds this stage only when the scene's sigma > 0, so a scene
-without surface tension compiles none of these kernels and allocates none of
-these fields.  Step 2a calls ``compute`` after the viscosity and gravity
+Each model is its own stage class (``ChordTension``, ``CsfTension``, sharing the
+``SurfaceTension`` base), allocating only its own fields.  The Solver builds
+the one stage of its model (``make_tension``) and only when the scene's
+sigma > 0, so a scene without surface tension compiles none of these kernels
+and allocates none of these fields, and a csf scene none of chord's.  Step 2a calls ``compute`` after the viscosity and gravity
 acceleration (step 2) and before the prediction (step 2b); the stage reads
 the particle state and the neighbour list and writes only its own fields,
 ``acc`` among them, which the Solver adds to the particle acceleration.
@@ -52,7 +54,6 @@ from .kernels import surface_tension as kst
 from .kernels.neighbours import NeighbourList
 from .particles import ParticleState
 
-MODELS = ("chord", "csf")
 G_MIN = 0.1  # csf: a particle is in the band (has a normal) where |grad C| > G_MIN / re_csf (Morris 2000: 0.01)
 CALIBRATION_RADII = (15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0)  # l0, the lattice circles csf is calibrated on
 ROUND_OFF = 1.0e-6  # relative allowance on r_st: lattice neighbours at exactly re_st l0 count
@@ -61,7 +62,37 @@ COS_SPREAD = 0.5  # cos 60 deg: half-angle of the cone beneath a surface particl
 
 
 class SurfaceTension:
-    """Surface-tension acceleration of fluid surface particles (SI units).
+    """The stage's shape, shared by the models: ``compute`` writes ``acc`` (m/s^2), the
+    surface-tension acceleration of fluid particles, which the Solver adds to the particle
+    acceleration (step 2a); ``normal`` is the model's unit outward normal (0 elsewhere).
+    Build one with ``make_tension``: each model allocates only its own fields.
+
+    Fields (N = particle count):
+        acc       (N, 2) m/s^2, the stage's output
+        normal    (N, 2) unit outward normal of the model's surface particles (0 elsewhere)
+    """
+
+    model = ""
+
+    def __init__(self, const: Constants, sigma: float):
+        if sigma <= 0:
+            raise ValueError("SurfaceTension needs sigma > 0 (the stage must not exist otherwise)")
+        self.sigma = float(sigma)  # N/m
+        self.particle_mass = const.particle_mass  # kg/m, per unit depth
+
+    def compute(self, s: ParticleState, nl: NeighbourList) -> None:
+        """acc = the model's surface-tension acceleration (m/s^2) of fluid particles."""
+        raise NotImplementedError
+
+    def host(self) -> dict[str, np.ndarray]:
+        """numpy copies of the last call: acc (N, 2) m/s^2 and normal (N, 2), and the model's own."""
+        return {"acc": self.acc.to_numpy().astype(np.float64),
+                "normal": self.normal.to_numpy().astype(np.float64)}
+
+
+class ChordTension(SurfaceTension):
+    """The paper's chord model (III.2, eqs. 8 to 14): a force on each outer-layer fluid
+    particle toward the chord midpoint of its two farthest outer partners, spread beneath it.
 
     Parameters (keywords, for studies; the Solver uses the defaults):
         spread_radius  m, radius r_s over which the force of a surface particle
@@ -78,22 +109,13 @@ class SurfaceTension:
         normal    (N, 2) unit outward normal of outer particles (0 elsewhere)
     """
 
-    def __init__(self, count: int, const: Constants, sigma: float, re_st: float, l0: float, weight: int, *,
-                 spread_radius: float | None = None, r_cone: float | None = None, model: str = "chord",
-                 re_csf: float = 4.0, re_csf_smooth: float = 4.0, csf_curvature: str = "corrected",
-                 lattice: str = "staggered"):
-        """sigma (N/m), re_st (l0, partner search radius), l0 (m); the rest from ``const``.
+    model = "chord"
 
-        model: chord or csf; re_csf, re_csf_smooth (l0): the csf model's colour-kernel support and
-        curvature-averaging radius; lattice: the initial lattice, on which csf is calibrated."""
-        if sigma <= 0:
-            raise ValueError("SurfaceTension needs sigma > 0 (the stage must not exist otherwise)")
-        if model not in MODELS:
-            raise ValueError(f"st_model {model!r} is not one of {MODELS}")
-        self.model = model
-        self.sigma = float(sigma)  # N/m
+    def __init__(self, count: int, const: Constants, sigma: float, re_st: float, l0: float, weight: int, *,
+                 spread_radius: float | None = None, r_cone: float | None = None):
+        """sigma (N/m), re_st (l0, partner search radius), l0 (m); the rest from ``const``."""
+        super().__init__(const, sigma)
         self.r_st = float(re_st * l0)  # m, partner search radius
-        self.particle_mass = const.particle_mass  # kg/m, per unit depth
         self.r_normal = float(const.r_pnd)  # m, radius of the outward-normal estimate
         self.r_cone = float(R_CONE * l0 if r_cone is None else r_cone)  # m
         self.r_spread = float(const.r_grad if spread_radius is None else spread_radius)  # m
@@ -107,22 +129,9 @@ class SurfaceTension:
         self.wsum = ti.field(real, count)
         self.partners = ti.field(ti.i32, count)
         self.outer = ti.field(ti.i32, count)
-        if model == "csf":
-            self.h_csf, self.h_smooth = float(re_csf * l0), float(re_csf_smooth * l0)  # m
-            if max(self.h_csf, self.h_smooth) > const.r_list:
-                raise ValueError("re_csf and re_csf_smooth must not exceed the neighbour-list radius")
-            self.area = const.cell_area  # m^2, A0
-            self.corrected = int(csf_curvature == "corrected")
-            self.chi = csf_calibration(lattice, re_csf, re_csf_smooth, bool(self.corrected))
-            self.grad_c = ti.Vector.field(2, real, count)
-            self.kappa = ti.field(real, count)
-            self.kappa_s = ti.field(real, count)
 
     def compute(self, s: ParticleState, nl: NeighbourList) -> None:
-        """acc = surface-tension acceleration (m/s^2) of fluid particles (chord: eqs. 8 to 12; csf)."""
-        if self.model == "csf":
-            self._compute_csf(s, nl)
-            return
+        """acc = surface-tension acceleration (m/s^2) of fluid particles (eqs. 8 to 12)."""
         # each kernel walks the shortest list that holds its reach (NeighbourList.within)
         kst.outer_layer(s.pos, s.kind, s.surface, *nl.within(max(self.r_normal, self.r_cone)), self.r_normal,
                         self.wk, self.r_cone, self.outer, self.normal)
@@ -134,10 +143,52 @@ class SurfaceTension:
         kst.spread_force(s.pos, s.kind, nl.start, nl.nbr, self.force, self.normal, self.wsum, self.r_spread,
                          COS_SPREAD, 1.0 / self.particle_mass, self.acc)
 
-    def _compute_csf(self, s: ParticleState, nl: NeighbourList) -> None:
+    def host(self) -> dict[str, np.ndarray]:
+        """numpy copies of the last call: force (N, 2) N/m, acc (N, 2) m/s^2, partners (N,),
+        outer (N,) bool, normal (N, 2)."""
+        return {"force": self.force.to_numpy().astype(np.float64),
+                "acc": self.acc.to_numpy().astype(np.float64),
+                "partners": self.partners.to_numpy(),
+                "outer": self.outer.to_numpy().astype(bool),
+                "normal": self.normal.to_numpy().astype(np.float64)}
+
+
+class CsfTension(SurfaceTension):
+    """The continuum surface force (Brackbill, Kothe and Zemach 1992) on the colour field
+    (Morris 2000): acc_i = sigma kappa_s_i grad C_i A0 / (chi rho A0), over the band where
+    grad C != 0 (module docstring).
+
+    Fields (allocated here, N = particle count):
+        acc       (N, 2) m/s^2, the stage's output
+        normal    (N, 2) the colour field's outward unit normal (0 off the band)
+        grad_c    (N, 2) 1/m, the colour gradient grad C
+        kappa     (N,) 1/m, the curvature (divergence of the band's normals)
+        kappa_s   (N,) 1/m, kappa averaged over re_csf_smooth
+    """
+
+    model = "csf"
+
+    def __init__(self, count: int, const: Constants, sigma: float, l0: float, *, re_csf: float = 4.0,
+                 re_csf_smooth: float = 4.0, csf_curvature: str = "corrected", lattice: str = "staggered"):
+        """sigma (N/m), l0 (m); re_csf, re_csf_smooth (l0): the colour-kernel support and the
+        curvature-averaging radius; lattice: the initial lattice, on which chi is calibrated."""
+        super().__init__(const, sigma)
+        self.h_csf, self.h_smooth = float(re_csf * l0), float(re_csf_smooth * l0)  # m
+        if max(self.h_csf, self.h_smooth) > const.r_list:
+            raise ValueError("re_csf and re_csf_smooth must not exceed the neighbour-list radius")
+        self.area = const.cell_area  # m^2, A0
+        self.corrected = int(csf_curvature == "corrected")
+        self.chi = csf_calibration(lattice, re_csf, re_csf_smooth, bool(self.corrected))
+        real = backend.real()
+        self.acc = ti.Vector.field(2, real, count)
+        self.normal = ti.Vector.field(2, real, count)
+        self.grad_c = ti.Vector.field(2, real, count)
+        self.kappa = ti.field(real, count)
+        self.kappa_s = ti.field(real, count)
+
+    def compute(self, s: ParticleState, nl: NeighbourList) -> None:
         """acc_i = sigma kappa_s_i grad C_i A0 / (chi rho A0) (Brackbill et al. 1992; Morris 2000);
-        normal = the colour field's outward unit normal (0 off the band); force, partners and outer
-        are chord's and stay as allocated (zero)."""
+        normal = the colour field's outward unit normal (0 off the band)."""
         kst.csf_colour_gradient(s.pos, s.kind, nl.start, nl.nbr, self.h_csf, self.area, G_MIN / self.h_csf,
                                 self.grad_c, self.normal)
         kst.csf_curvature(s.pos, s.kind, nl.start, nl.nbr, self.h_csf, self.corrected, self.normal, self.kappa)
@@ -145,14 +196,24 @@ class SurfaceTension:
                       self.sigma * self.area / (self.chi * self.particle_mass), self.grad_c, self.normal,
                       self.kappa, self.kappa_s, self.acc)
 
-    def host(self) -> dict[str, np.ndarray]:
-        """numpy copies of the last call: force (N, 2) N/m, acc (N, 2) m/s^2, partners (N,),
-        outer (N,) bool, normal (N, 2); with csf only acc and normal are written."""
-        return {"force": self.force.to_numpy().astype(np.float64),
-                "acc": self.acc.to_numpy().astype(np.float64),
-                "partners": self.partners.to_numpy(),
-                "outer": self.outer.to_numpy().astype(bool),
-                "normal": self.normal.to_numpy().astype(np.float64)}
+
+MODELS = {"chord": ChordTension, "csf": CsfTension}  # st_model -> its stage class
+
+
+def make_tension(count: int, const: Constants, sigma: float, re_st: float, l0: float, weight: int, *,
+                 model: str = "chord", re_csf: float = 4.0, re_csf_smooth: float = 4.0,
+                 csf_curvature: str = "corrected", lattice: str = "staggered", **chord) -> SurfaceTension:
+    """The stage of ``model`` (st_model), and only its fields: chord takes re_st (l0), the
+    weight and the keywords of ``ChordTension`` (``chord``); csf takes re_csf, re_csf_smooth
+    (l0), csf_curvature and the lattice it is calibrated on."""
+    if sigma <= 0:
+        raise ValueError("SurfaceTension needs sigma > 0 (the stage must not exist otherwise)")
+    if model not in MODELS:
+        raise ValueError(f"st_model {model!r} is not one of {tuple(MODELS)}")
+    if model == "csf":
+        return CsfTension(count, const, sigma, l0, re_csf=re_csf, re_csf_smooth=re_csf_smooth,
+                          csf_curvature=csf_curvature, lattice=lattice)
+    return ChordTension(count, const, sigma, re_st, l0, weight, **chord)
 
 
 def csf_force_on_lattice(pts: np.ndarray, area: float, h: float, h_smooth: float,
