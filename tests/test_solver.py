@@ -10,6 +10,7 @@ from tmps import geometry as geo
 from tmps.scene import layout_for, make_scene
 from tmps.params import COMMON, resolve
 from tmps.stepper import Solver
+from tmps.kinds import DUMMY, FLUID, WALL
 from types import SimpleNamespace
 
 
@@ -47,6 +48,22 @@ def test_pressure_matrix_is_symmetric():
     assert A.shape[0] > 500
     asym = abs(A - A.T).max()
     assert asym <= 1e-12 * abs(A).max()
+
+
+def test_unknowns_are_the_kernels_rule_and_leave_neumann_walls_out():
+    """``PressureSystem.unknowns`` is ``pressure.is_unknown`` on the host: pressure-wall particles
+    are unknowns with wall_pressure = solve and not with neumann (which needs the spp surface);
+    dummies never are; with the Dirichlet surface no particle judged at the surface is."""
+    for wall, surface_rule, walls_in in (("solve", "dirichlet", True), ("neumann", "spp", False)):
+        solver = Solver(small_tank(wall_pressure=wall, free_surface=surface_rule))
+        solver.initialise()
+        unk = solver.pressure.unknowns(solver.state)
+        kind, surface = solver.state.kind.to_numpy(), solver.state.surface.to_numpy() != 0
+        if surface_rule == "spp":  # no particle is Dirichlet
+            surface[:] = False
+        assert unk.dtype == bool and not unk[kind == DUMMY].any() and not unk[surface].any()
+        assert unk[(kind == FLUID) & ~surface].all()
+        assert unk[(kind == WALL) & ~surface].all() if walls_in else not unk[kind == WALL].any()
 
 
 # the three serial solvers: Jacobi, SSOR, and SSOR deflated by cell aggregates (the default)
@@ -296,7 +313,7 @@ def test_fluid_without_free_surface_neither_fails_nor_hangs():
     scene = small_tank(closed=True, cg_max_iter=400)
     solver = stepped_solver(scene, steps=3)
     s = solver.state
-    fluid = s.kind.to_numpy() == 0
+    fluid = s.kind.to_numpy() == FLUID
     assert not s.surface.to_numpy()[fluid].any()
     assert solver.last.nonfinite == 0
     assert solver.last.cg_residual <= scene.numerics.solver.cg_tol

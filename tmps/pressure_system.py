@@ -40,7 +40,6 @@ import taichi as ti
 
 from .constants import Constants
 from .kernels import linsolve, linsolve_deflated, linsolve_parallel, pressure
-from .kinds import FLUID, WALL
 from .params import LinearSolver, PressureEquation
 from .particles import ParticleState
 
@@ -56,8 +55,6 @@ class SolveInfo:
 
     iterations: int = 0
     residual: float = 0.0  # true relative residual ||b - A x|| / ||b|| at the end
-    b_norm: float = 0.0  # ||b|| (Pa/m^2)
-    initial_residual: float = 0.0  # ||b - A x0|| / ||b|| of the warm start
     coarse_dropped: bool = False  # the deflated solve ran without its coarse space (linsolve_deflated)
 
 
@@ -232,7 +229,7 @@ class PressureSystem:
                                            self.p_solve, self.cg_r, self.cg_z, self.cg_d, self.cg_q,
                                            self.cg_partial, self.cg_scalars, st.cg_tol, st.cg_max_iter)
             self._store_pressure(s)
-            return SolveInfo(iterations=info[0], residual=info[1], b_norm=info[2], initial_residual=info[3])
+            return SolveInfo(iterations=info[0], residual=info[1])
         if self.deflated:
             linsolve_deflated.coarse_cells(s.pos, s.kind, s.surface, self.fs, self.wall, self.coarse_origin,
                                            1.0 / self.coarse_h, self.coarse_nx, self.coarse_ny,
@@ -250,17 +247,17 @@ class PressureSystem:
             linsolve.pcg_jacobi(nl.start, self.a_len, self.a_col, self.a_val, self.diag, self.b, self.p_solve,
                                 self.cg_r, self.cg_z, self.cg_d, self.cg_q, st.cg_tol, st.cg_max_iter, self.info)
         self._store_pressure(s)
-        it, res, b_norm, res0, cells, _ = linsolve.solve_info(self.info)
-        return SolveInfo(iterations=int(it), residual=float(res), b_norm=float(b_norm),
-                         initial_residual=float(res0), coarse_dropped=bool(self.deflated and cells == 0))
+        it, res, _, _, cells, _ = linsolve.solve_info(self.info)
+        return SolveInfo(iterations=int(it), residual=float(res), coarse_dropped=bool(self.deflated and cells == 0))
 
     # -- host views (tests, benchmarks) --------------------------------------
     def unknowns(self, s: ParticleState) -> np.ndarray:
-        """Host mask of the unknowns: fluid and pressure-wall particles (with the Dirichlet
-        surface, those not judged at the free surface)."""
-        kind = s.kind.to_numpy()
-        out = (kind == FLUID) | (kind == WALL)
-        return out & (s.surface.to_numpy() == 0) if self.equation.free_surface == "dirichlet" else out
+        """Host mask of the unknowns, by the kernels' own rule (``pressure.is_unknown``): fluid and
+        pressure-wall particles (fluid only with wall_pressure = neumann; with the Dirichlet surface,
+        those not judged at the free surface)."""
+        out = np.zeros(self.b.shape[0], dtype=np.int8)
+        pressure.unknown_mask(s.kind, s.surface, self.fs, self.wall, out)
+        return out.astype(bool)
 
     def scipy(self):
         """(A, b): the current matrix as scipy CSR over all particle indices, and b."""

@@ -396,6 +396,15 @@ def mask_unknowns(kind: ti.template(), surface: ti.template(), fs: ti.template()
 
 
 @kernel
+def unknown_mask(kind: ti.template(), surface: ti.template(), fs: ti.template(), wall: ti.template(),
+                 out: ti.types.ndarray(dtype=ti.i8, ndim=1)):
+    """out_i = 1 where i is an unknown (``is_unknown``), else 0: the host's view of the same rule
+    (``PressureSystem.unknowns``)."""
+    for i in kind:
+        out[i] = ti.i8(1) if is_unknown(kind, surface, i, fs, wall) else ti.i8(0)
+
+
+@kernel
 def store_pressure(x: ti.template(), kind: ti.template(), clamp_negative: ti.i32, p: ti.template()):
     """p_i = x_i, or max(x_i, 0) with the negative-pressure clamp (textbook MPS)."""
     for i in p:
