@@ -4,6 +4,7 @@ import numpy as np
 
 from tmps import geometry
 from tmps.geometry import Box, ParticleSet
+from tmps.kinds import FLUID
 from tmps.params import COMMON, resolve
 from tmps.scene import make_scene
 
@@ -11,7 +12,7 @@ from tmps.scene import make_scene
 def lattice_block(lattice: str, l0: float, width: float, height: float) -> ParticleSet:
     """A free fluid block [0, width] x [0, height] (m) on the global lattice."""
     pts = geometry.lattice_points(lattice, l0, (0.0, 0.0), (width, height))
-    return ParticleSet(pos=pts, vel=np.zeros_like(pts), kind=np.zeros(len(pts), dtype=np.int8))
+    return ParticleSet(pos=pts, vel=np.zeros_like(pts), kind=np.full(len(pts), FLUID, dtype=np.int8))
 
 
 def scene_from_particles(particles: ParticleSet, **values):

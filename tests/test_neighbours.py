@@ -5,6 +5,7 @@ import pytest
 from helpers import lattice_block, scene_from_particles
 
 from tmps.geometry import ParticleSet
+from tmps.kinds import FLUID, WALL
 from tmps.stepper import Solver
 
 
@@ -23,7 +24,7 @@ def check_lists(particles, **values):
     solver = Solver(scene_from_particles(particles, **values))
     solver.initialise()
     got = [set(a.tolist()) for a in solver.nl.host_lists()]
-    want = brute_force(particles.pos, particles.kind <= 1, solver.const.r_list)
+    want = brute_force(particles.pos, np.isin(particles.kind, (FLUID, WALL)), solver.const.r_list)
     assert got == want
     # every list is free of duplicates
     assert all(len(a) == len(set(a.tolist())) for a in solver.nl.host_lists())
@@ -93,7 +94,7 @@ def test_neighbour_list_rebuilds_after_skin_is_used_up():
     """Moving particles by more than skin/2 triggers a rebuild that equals brute force."""
     p, solver, moved = moved_block(2)
     got = [set(a.tolist()) for a in solver.nl.host_lists()]
-    assert got == brute_force(moved, p.kind <= 1, solver.const.r_list)
+    assert got == brute_force(moved, np.isin(p.kind, (FLUID, WALL)), solver.const.r_list)
 
 
 @pytest.mark.slow
@@ -115,7 +116,7 @@ def drifting_block(seed):
     p = lattice_block("staggered", 1e-3, 0.02, 0.02)
     solver = Solver(scene_from_particles(p, l0=1e-3))
     angle = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, size=len(p.pos))
-    vel = 0.2 * np.stack([np.cos(angle), np.sin(angle)], axis=1) * (p.kind == 0)[:, None]
+    vel = 0.2 * np.stack([np.cos(angle), np.sin(angle)], axis=1) * (p.kind == FLUID)[:, None]
     return p, solver, vel
 
 
@@ -133,7 +134,7 @@ def walk(solver, p, vel, dt, steps, lead):
         pos = pos + dt * vel
         solver.state.pos.from_numpy(pos)
         nl.update(solver.state.pos, kind, *((solver.state.vel, dt) if lead else ()))
-        want = brute_force(pos, p.kind <= 1, re_max)
+        want = brute_force(pos, np.isin(p.kind, (FLUID, WALL)), re_max)
         got = [set(a.tolist()) for a in nl.host_lists()]
         assert all(w <= g for w, g in zip(want, got))
     return nl.builds

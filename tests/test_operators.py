@@ -14,6 +14,7 @@ from helpers import interior, lattice_block, scene_from_particles
 
 from tmps.kernels import correction, explicit, pressure
 from tmps.kernels.weight import WEIGHTS, w, w_host, w_over_r2
+from tmps.kinds import FLUID
 from tmps.stepper import Solver
 
 L0 = 1e-3
@@ -126,7 +127,7 @@ def test_pair_cache_gives_the_divergence_matrix_and_gradient_of_the_direct_sums(
     s, nl, k, ps = solver.state, solver.nl, solver.const, solver.pressure
     assert ps.keeps_pairs and solver.wk_grad == solver.wk  # mixed source (default), re_grad = re_lap, one weight
     rng = np.random.default_rng(5)
-    moved = pos + rng.normal(scale=0.1 * L0, size=pos.shape) * (s.kind.to_numpy() == 0)[:, None]
+    moved = pos + rng.normal(scale=0.1 * L0, size=pos.shape) * (s.kind.to_numpy() == FLUID)[:, None]
     s.pos.from_numpy(moved)
     s.vel.from_numpy(rng.normal(size=pos.shape))
     s.p.from_numpy(rng.uniform(0.0, 100.0, size=len(pos)))

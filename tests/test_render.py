@@ -13,6 +13,7 @@ import pytest
 from PIL import Image
 
 from tmps import render
+from tmps.kinds import DUMMY, FLUID, WALL
 from tmps.render import video as video_mod
 from tmps.render.data import every_indices, nearest_indices, read_xy_csv
 from tmps.render.raster import colormap_lut
@@ -27,9 +28,9 @@ def make_snapshot(t=0.1, nx=20, ny=15, l0=L0, vel=(0.0, 0.0), walls=True):
     """A fluid block nx*ny at spacing l0 on a floor of one wall row and two dummy rows; p = 100 Pa * depth / height."""
     fx, fy = np.meshgrid((np.arange(nx) + 0.5) * l0, (np.arange(ny) + 0.5) * l0)
     pos = [np.stack([fx.ravel(), fy.ravel()], axis=1)]
-    kind = [np.zeros(nx * ny, np.int8)]
+    kind = [np.full(nx * ny, FLUID, np.int8)]
     if walls:
-        for row, k in ((-0.5, 1), (-1.5, 2), (-2.5, 2)):
+        for row, k in ((-0.5, WALL), (-1.5, DUMMY), (-2.5, DUMMY)):
             x = (np.arange(-3, nx + 3) + 0.5) * l0
             pos.append(np.stack([x, np.full_like(x, row * l0)], axis=1))
             kind.append(np.full(len(x), k, np.int8))
@@ -37,9 +38,9 @@ def make_snapshot(t=0.1, nx=20, ny=15, l0=L0, vel=(0.0, 0.0), walls=True):
     kind = np.concatenate(kind)
     n = len(pos)
     height = ny * l0
-    p = np.where(kind == 0, 100.0 * (height - pos[:, 1]) / height, 0.0)
+    p = np.where(kind == FLUID, 100.0 * (height - pos[:, 1]) / height, 0.0)
     v = np.zeros((n, 2))
-    v[kind == 0] = vel
+    v[kind == FLUID] = vel
     return {"t": float(t), "step": 10, "pos": pos, "vel": v, "p": p, "n": np.full(n, 6.0), "kind": kind,
             "surface": np.zeros(n, bool)}
 
@@ -75,7 +76,7 @@ def isolated_particles(values, l0=L0):
     n = len(values)
     pos = np.stack([(np.arange(n) * 10 + 2) * l0, np.full(n, 10 * l0)], axis=1)
     return {"t": 0.25, "pos": pos, "vel": np.zeros((n, 2)), "p": np.asarray(values, float),
-            "kind": np.zeros(n, np.int8)}
+            "kind": np.full(n, FLUID, np.int8)}
 
 
 # ----------------------------------------------------------------------------- frames
@@ -129,7 +130,7 @@ def test_disc_diameter_is_l0_in_pixels():
     """A particle is drawn as a disc of diameter l0 at the frame's scale."""
     l0 = 0.004  # m; a 0.1 m wide view at about 500 px -> about 5000 px/m -> discs about 20 px across
     snap = {"t": 0.0, "pos": np.array([[0.05, 0.05]]), "vel": np.zeros((1, 2)), "p": np.array([100.0]),
-            "kind": np.zeros(1, np.int8)}
+            "kind": np.full(1, FLUID, np.int8)}
     opts = render.FrameOptions(size=(500, 500), layers=frozenset({"fluid"}))
     r = render.FrameRenderer(((0, 0), (0.1, 0.1)), l0, "pressure", opts)
     img = r.render(snap)
@@ -144,8 +145,8 @@ def test_disc_diameter_is_l0_in_pixels():
 def test_walls_grey_and_dummies_lighter_or_hidden():
     """Pressure walls are grey, dummies lighter grey, and hiding the dummies leaves background."""
     snap = make_snapshot()
-    wall = np.nonzero(snap["kind"] == 1)[0][5]
-    dummy = np.nonzero(snap["kind"] == 2)[0][5]
+    wall = np.nonzero(snap["kind"] == WALL)[0][5]
+    dummy = np.nonzero(snap["kind"] == DUMMY)[0][5]
     opts = render.FrameOptions(size=(400, 300))
     r = render.FrameRenderer(DOMAIN, L0, "pressure", opts)
     img = r.render(snap)
@@ -507,7 +508,7 @@ def test_a_vorticity_frame_uses_a_range_centred_on_zero():
     omega = 3.0
     c = np.array([0.03, 0.03])
     pos, vel = _lattice_flow(lambda p: omega * np.stack([-(p[:, 1] - c[1]), p[:, 0] - c[0]], axis=1))
-    snap = {"pos": pos, "vel": vel, "p": np.zeros(len(pos)), "kind": np.zeros(len(pos), np.int8), "t": 0.1}
+    snap = {"pos": pos, "vel": vel, "p": np.zeros(len(pos)), "kind": np.full(len(pos), FLUID, np.int8), "t": 0.1}
     r = FrameRenderer(((0.0, 0.0), (0.06, 0.06)), 1e-3, "vorticity")
     lo, hi = r.value_range(snap)
     assert lo == -hi and hi >= 2 * omega  # a round number at or above the frame's |omega|
@@ -522,7 +523,7 @@ def _disordered_block(l0=1e-3, sigma=0.15, seed=3):
     rng = np.random.default_rng(seed)
     pts = pts + rng.normal(0.0, sigma * l0, pts.shape)
     return {"pos": pts, "vel": np.zeros_like(pts), "p": np.full(len(pts), 50.0),
-            "kind": np.zeros(len(pts), np.int8), "t": 0.0}
+            "kind": np.full(len(pts), FLUID, np.int8), "t": 0.0}
 
 
 def _background_inside(img, renderer, lo, hi):
@@ -775,7 +776,7 @@ def test_vorticity_sheet_panels_share_the_colour_bar_range(tmp_path):
     snaps = []
     for omega in (30.0, 3.0):  # 1/s
         pos, vel = _lattice_flow(lambda p: omega * np.stack([-(p[:, 1] - c[1]), p[:, 0] - c[0]], axis=1))
-        snaps.append({"pos": pos, "vel": vel, "p": np.zeros(len(pos)), "kind": np.zeros(len(pos), np.int8),
+        snaps.append({"pos": pos, "vel": vel, "p": np.zeros(len(pos)), "kind": np.full(len(pos), FLUID, np.int8),
                       "t": 0.1})
     out = tmp_path / "sheet.png"
     lay = render_contact_sheet(snaps, out, l0=1e-3, domain=((0.0, 0.0), (0.06, 0.06)), what="vorticity")

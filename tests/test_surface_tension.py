@@ -35,6 +35,7 @@ from tmps.geometry import Box, ParticleSet
 from tmps.kernels import surface_tension as kst
 from tmps.outputs.series import read_series
 from tmps.params import COMMON, resolve, with_surface_tension
+from tmps.kinds import FLUID
 from tmps.runner import run
 from tmps.scene import load_scene, make_scene
 from tmps.stepper import Solver
@@ -60,7 +61,7 @@ def st_solver(particles: ParticleSet, **values) -> tuple[Solver, SurfaceTension]
 
 def fluid(pos: np.ndarray) -> ParticleSet:
     """Fluid particles at rest at ``pos`` (m, (N, 2))."""
-    return ParticleSet(pos=pos, vel=np.zeros_like(pos), kind=np.zeros(len(pos), dtype=np.int8))
+    return ParticleSet(pos=pos, vel=np.zeros_like(pos), kind=np.full(len(pos), FLUID, dtype=np.int8))
 
 
 def apply(solver: Solver, st: SurfaceTension) -> dict:
