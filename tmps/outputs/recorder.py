@@ -36,6 +36,7 @@ class Recorder:
         self.schedules = (self.series_s, self.snapshot_s, self.frame_s, self.gui_s, self.checkpoint_s)
         self.vtk = vtk
         self.frames = 0  # frames rendered so far
+        self._renderers = None  # render.frame.Renderers of the frames drawn during the run (first frame)
 
     def open(self, resume_t: float | None = None) -> None:
         """Open the writers; on resume, drop what was written after the checkpoint time
@@ -121,11 +122,13 @@ class Recorder:
         self.pvd.add(t, vtu)
 
     def _render(self, host: dict, t: float) -> None:
-        from ..render import frame_path, render_frame
+        from ..render.frame import Renderers, frame_path
 
+        if self._renderers is None:
+            self._renderers = Renderers()
         d, l0 = self.scene.domain, self.scene.numerics.l0
         snap = dict(host, t=t, l0=l0)
         dom = ((d.x0 - 8 * l0, d.y0 - 8 * l0), (d.x1 + 8 * l0, d.y1))
-        render_frame(snap, frame_path(self.out / "frames", self.frames, prefix="run_pressure"),
-                     what="pressure", l0=l0, domain=dom)
+        self._renderers.render_frame(snap, frame_path(self.out / "frames", self.frames, prefix="run_pressure"),
+                                     what="pressure", l0=l0, domain=dom)
         self.frames += 1

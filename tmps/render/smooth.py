@@ -2,7 +2,7 @@
 
 Display only: nothing here changes a snapshot or any file a run wrote.
 
-1 mask: a pixel shows fluid where a coverage-aware fluid disc (``frame.cover_radii``)
+1 mask: a pixel shows fluid where a coverage-aware fluid disc (``fields.cover_radii``)
   covers it, the same outline as the particles view (sharp to within one particle), or
   where the kernel sum is at least FILL_FRACTION of its value deep inside the fluid (so
   the pixel-sized gaps a disordered lattice leaves between discs close; at a free surface
