@@ -65,6 +65,18 @@ non-singular for a fluid cluster that touches no free surface.
 Rows of non-unknowns are the identity with b = 0, so the solver can treat
 every particle index as a row.  Off-diagonals are stored in the slots of the
 neighbour list (a_col, a_val of the list's capacity, a_len entries per row).
+
+Arguments in named bundles (tried, not applied yet).  Taichi 1.7 takes a ``@ti.data_oriented``
+holder of fields as one ``ti.template()`` argument (read in the kernel through ``ti.static``
+aliases), and the cached launch (``launch.py``) keys it by identity like any template argument.
+``benchmarks/bundle_arguments.py`` runs ``divergence_and_matrix`` (22 arguments) against the same
+body reading a bundle of its 14 fields, hydrostatic at l0 = 2 mm (3,139 particles): the outputs are
+bit for bit the same, and the median call time did not differ beyond the noise of the shared
+2-core machine it ran on (two runs; the bundle was not slower).  What stands in the way is not
+speed: the neighbour list and the matrix storage are reallocated when the list grows
+(``PressureSystem._fit_list``), and a kernel keyed by a bundle's identity would keep reading the
+old fields; a bundle has to be rebuilt wherever a field it holds is, which the positional
+arguments get for free.
 """
 
 import taichi as ti
