@@ -65,6 +65,18 @@ non-singular for a fluid cluster that touches no free surface.
 Rows of non-unknowns are the identity with b = 0, so the solver can treat
 every particle index as a row.  Off-diagonals are stored in the slots of the
 neighbour list (a_col, a_val of the list's capacity, a_len entries per row).
+
+Arguments in named bundles (tried, not applied yet).  Taichi 1.7 takes a ``@ti.data_oriented``
+holder of fields as one ``ti.template()`` argument (read in the kernel through ``ti.static``
+aliases), and the cached launch (``launch.py``) keys it by identity like any template argument.
+``benchmarks/bundle_arguments.py`` runs ``divergence_and_matrix`` (22 arguments) against the same
+body reading a bundle of its 14 fields, hydrostatic at l0 = 2 mm (3,139 particles): the outputs are
+bit for bit the same, and the median call time did not differ beyond the noise of the shared
+2-core machine it ran on (two runs; the bundle was not slower).  What stands in the way is not
+speed: the neighbour list and the matrix storage are reallocated when the list grows
+(``PressureSystem._fit_list``), and a kernel keyed by a bundle's identity would keep reading the
+old fields; a bundle has to be rebuilt wherever a field it holds is, which the positional
+arguments get for free.
 """
 
 import taichi as ti
@@ -393,6 +405,15 @@ def mask_unknowns(kind: ti.template(), surface: ti.template(), fs: ti.template()
     for i in x:
         if not is_unknown(kind, surface, i, fs, wall):
             x[i] = 0.0
+
+
+@kernel
+def unknown_mask(kind: ti.template(), surface: ti.template(), fs: ti.template(), wall: ti.template(),
+                 out: ti.types.ndarray(dtype=ti.i8, ndim=1)):
+    """out_i = 1 where i is an unknown (``is_unknown``), else 0: the host's view of the same rule
+    (``PressureSystem.unknowns``)."""
+    for i in kind:
+        out[i] = ti.i8(1) if is_unknown(kind, surface, i, fs, wall) else ti.i8(0)
 
 
 @kernel
