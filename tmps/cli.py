@@ -2,6 +2,7 @@
 
     tmps run SCENE.py [--out DIR] [--t-end S] [--l0 M] [--dt S|auto] [--preset NAME] [--scheme NAME]
                       [--set NAME=VALUE ...] [--snapshot-every S] [--arch ARCH] [--force]
+                      [--gui [pressure|velocity|vorticity]] [--gui-size WxH]
     tmps params SCENE.py      list a scene's parameters, defaults, units and ranges
 
 All values are SI (metres, seconds).  Parameters are checked before any
@@ -42,7 +43,12 @@ def _add_run(sub) -> None:
     r.add_argument("--frames-every", type=float, default=0.0, metavar="S",
                    help="render a pressure frame into DIR/frames every S simulated seconds")
     r.add_argument("--vtk", action="store_true", help="also write ParaView files (vtk/*.vtu, vtk/run.pvd)")
-    r.add_argument("--gui", action="store_true", help="show a live window (needs a display; never required)")
+    r.add_argument("--gui", nargs="?", const="pressure", choices=("pressure", "velocity", "vorticity"),
+                   metavar="FIELD", help="show the live view of FIELD (pressure, velocity or vorticity; bare "
+                   "--gui: pressure), the picture of the frames, with keys: space pause, n step, s save, "
+                   "p/v/w field, Esc stop (needs a display; never required)")
+    r.add_argument("--gui-size", metavar="WxH", help="the live view's size in pixels (default: 800 px tall, "
+                   "as wide as the frame's aspect needs)")
     r.add_argument("--quiet", action="store_true", help="no progress line")
     r.add_argument("--no-render", action="store_true", help="do not render at the end of the run (by default: "
                    "pressure and velocity frames at every snapshot, an MP4 of each, the plots and contact sheets, "
@@ -73,6 +79,18 @@ def cmd_run(args) -> int:
     except (ParameterError, GeometryError, SceneScriptError, FileNotFoundError) as e:
         print(f"tmps run: {e}", file=sys.stderr)
         return 2
+    gui_size = None
+    if args.gui_size is not None:
+        from .render.live import parse_size
+
+        try:
+            gui_size = parse_size(args.gui_size)
+        except ValueError as e:
+            print(f"tmps run: {e}", file=sys.stderr)
+            return 2
+        if not args.gui:
+            print("tmps run: --gui-size sizes the live view: give --gui too", file=sys.stderr)
+            return 2
     out = Path(args.resume or args.out or Path("renders") / scene.name)
     if out.exists() and not out.is_dir():
         print(f"tmps run: --out {out} is an existing file, not a folder; choose a folder path", file=sys.stderr)
@@ -92,7 +110,8 @@ def cmd_run(args) -> int:
     try:
         res = run(scene, out, force=args.force, resume=bool(args.resume), arch=args.arch,
                   progress=not args.quiet, frames_every=args.frames_every, vtk=args.vtk,
-                  checkpoint_every=args.checkpoint_every, gui=args.gui)
+                  checkpoint_every=args.checkpoint_every, gui=args.gui or False,
+                  gui_size=gui_size)
     except OutputError as e:
         print(("" if args.quiet else "\n") + f"tmps run: {e}, then {_resume_hint(out, args.scene)}",
               file=sys.stderr)

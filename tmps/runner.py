@@ -12,7 +12,7 @@ The jobs around the loop each have their own module: the time step
 (``timestep``), the output schedules and writers (``schedule``,
 ``outputs.recorder``), health (``health``), checkpoints (``checkpoint``), the
 manifest (``manifest``), the progress line and stop signals (``console``).
-A fatal health check, an exception, Ctrl-C or SIGTERM stops the run after the
+A fatal health check, an exception, Ctrl-C, SIGTERM or the live view's Escape stops the run after the
 current step: it writes a final snapshot and a checkpoint, flushes the
 series, records status "failed" (or "interrupted") with the reason, and
 nothing written so far is lost.
@@ -89,13 +89,15 @@ class Runner:
     """One run of one scene into one folder."""
 
     def __init__(self, scene: Scene, out: str | Path, *, arch: str | None = None, progress: bool = True,
-                 frames_every: float = 0.0, vtk: bool = False, checkpoint_every: float = 0.0, gui: bool = False):
+                 frames_every: float = 0.0, vtk: bool = False, checkpoint_every: float = 0.0,
+                 gui: bool | str = False, gui_size: tuple[int, int] | None = None):
         self.scene, self.out, self.progress_on = scene, Path(out), progress
         live = None
         if gui:  # the renderer's import (about 40 ms) only where a window is asked for
-            from .render.live import LiveWindow
+            from .render.live import LiveView
 
-            live = LiveWindow(scene)  # refuses before ti.init where there is no display
+            # refuses before ti.init where there is no display
+            live = LiveView(scene, self.out, "pressure" if gui is True else gui, gui_size)
         b = scene.numerics.backend
         backend.init(arch=arch, precision=b.precision, threads=b.threads or None, fast_math=b.fast_math)
         from .stepper import Solver
@@ -140,6 +142,8 @@ class Runner:
         progress = Progress(clock.t_end, self.progress_on)
         status, reason = "finished", ""
         with StopSignals() as stop:
+            if outputs.live is not None:  # a paused live view stops waiting on Ctrl-C or SIGTERM
+                outputs.live.interrupted = lambda: stop.received is not None
             try:
                 if clock.step == 0:
                     outputs.record(clock, self.wall_s)
@@ -151,8 +155,9 @@ class Runner:
                         solver.timer.reset()
                     outputs.record(clock, self.wall_s)
                     progress.show(clock.t, clock.step)
-                    if stop.received:
-                        raise Interrupted(f"stopped by {stop.received}")
+                    why = f"stopped by {stop.received}" if stop.received else outputs.stop_asked()
+                    if why:  # Ctrl-C, SIGTERM, or Escape / the window closed in the live view
+                        raise Interrupted(why)
             except KeyboardInterrupt:
                 status, reason = "interrupted", f"stopped by SIGINT {clock.where()}"
             except Interrupted as e:
@@ -165,6 +170,9 @@ class Runner:
             except Exception as e:  # keep outputs, record the reason, then re-raise
                 self.finish("failed", f"{type(e).__name__}: {e}")
                 raise
+            finally:
+                if outputs.live is not None:
+                    outputs.live.close()
         try:
             self.finish(status, reason)
         except OutputError as e:
@@ -205,11 +213,14 @@ class Runner:
 
 def run(scene: Scene, out: str | Path, *, force: bool = False, resume: bool = False, arch: str | None = None,
         progress: bool = True, frames_every: float = 0.0, vtk: bool = False,
-        checkpoint_every: float = 0.0, gui: bool = False) -> RunResult:
+        checkpoint_every: float = 0.0, gui: bool | str = False,
+        gui_size: tuple[int, int] | None = None) -> RunResult:
     """Simulate ``scene`` to its end time, writing outputs into ``out``.  A folder that
     holds results (without ``force``) or that cannot be written is refused before any
     kernel compiles; a write refused during the run raises ``OutputError`` after
-    recording status "failed" (``Runner.write_failed``)."""
+    recording status "failed" (``Runner.write_failed``).  ``gui``: a live view of that field
+    ('pressure', 'velocity', 'vorticity'; True: pressure) ``gui_size`` (width, height) px
+    (``render.live``); Escape there stops the run as Ctrl-C does."""
     out = Path(out)
     # refused before any kernel compiles: a checkpoint that cannot be read, a folder that cannot take the outputs
     saved = checkpoint.load(out / "checkpoint" / "state.npz") if resume else None
@@ -224,7 +235,7 @@ def run(scene: Scene, out: str | Path, *, force: bool = False, resume: bool = Fa
                          f"and its frame into {out}\n")
         frames_every = frames_every or 1.0
     r = Runner(scene, out, arch=arch, progress=progress, frames_every=frames_every, vtk=vtk,
-               checkpoint_every=checkpoint_every, gui=gui)
+               checkpoint_every=checkpoint_every, gui=gui, gui_size=gui_size)
     r.resume(saved) if resume else r.start(force)
     status, reason = r.loop()
     if scene.t_end == 0 and status == "finished":

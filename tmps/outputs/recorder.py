@@ -4,7 +4,8 @@
                 observables and probes
     snapshots   snapshots/snap_*.npz (and vtk/*.vtu with ``vtk``)
     frames      frames/run_pressure_*.png rendered during the run (``frames_every``)
-    gui         the live window (``--gui``)
+    live view   the window of ``--gui`` (``render.live``): after every step, redrawn
+                when a snapshot is written; not a schedule of its own
     checkpoint  checkpoint/state.npz (``checkpoint_every``)
 """
 
@@ -30,10 +31,9 @@ class Recorder:
         self.snapshot_s = Schedule("snapshots", cad.snapshot_every)
         # an output that is off is never due
         self.frame_s = Schedule("frames", frames_every, 0.0 if frames_every > 0 else math.inf)
-        self.gui_s = Schedule("gui", live.every if live else 0.0, 0.0 if live else math.inf)
         self.checkpoint_s = Schedule("checkpoint", checkpoint_every, checkpoint_every if checkpoint_every > 0
                                      else math.inf)
-        self.schedules = (self.series_s, self.snapshot_s, self.frame_s, self.gui_s, self.checkpoint_s)
+        self.schedules = (self.series_s, self.snapshot_s, self.frame_s, self.checkpoint_s)
         self.vtk = vtk
         self.frames = 0  # frames rendered so far
         self._renderers = None  # render.frame.Renderers of the frames drawn during the run (first frame)
@@ -61,6 +61,7 @@ class Recorder:
         """Write whatever is due at the clock's time; ``final``: also the last series row
         and snapshot if not written at this time.  ``wall_s()`` gives the run's wall time."""
         T, t = self.solver.timer, clock.t
+        snapshot = False  # a snapshot written at this time (the live view shows those)
         copy = []  # the host copy of the state and its max fluid speed, fetched at most once
 
         def host() -> dict:
@@ -75,14 +76,15 @@ class Recorder:
             if self.snapshot_s.due(t) or (final and self.snapshot_s.final_due(t)):
                 self.snapshot_s.written_at = t
                 self.snaps.write(t, clock.step, host())
+                snapshot = True
                 if self.pvd is not None:
                     self._write_vtu(host(), t)
         if self.frame_s.due(t):
             with T("frames"):
                 self._render(host(), t)
-        if self.gui_s.due(t):
+        if self.live is not None:
             with T("frames"):
-                self.live.show(host(), t)
+                self.live.update(t, host, snapshot)
         if self.checkpoint_s.due(t):
             with T("output"):
                 self.checkpoint(clock, wall_s())
@@ -90,6 +92,10 @@ class Recorder:
     def checkpoint(self, clock, wall_s: float) -> None:
         checkpoint.save(self.out / "checkpoint" / "state.npz", self.solver, clock, self.schedules,
                         frames=self.frames, wall_s=wall_s)
+
+    def stop_asked(self) -> str:
+        """Why the live view asks the run to stop (Escape, its window closed), or ''."""
+        return self.live.stop_reason if self.live is not None else ""
 
     def flush(self) -> None:
         self.series.flush()
