@@ -117,21 +117,23 @@ def test_saved_views_are_numbered_after_those_there_and_never_overwritten(tmp_pa
 # ----------------------------------------------------------------------------- a scripted window
 
 class ScriptedWindow:
-    """Stands in for ``live.TaichiWindow``: the keys of its n-th poll are ``script[n]``."""
+    """Stands in for ``live.TaichiWindow``: after its n-th view is drawn, its next poll
+    returns the keys ``script[n]`` (once)."""
 
     script: dict = {}
     opened: list = []
 
     def __init__(self, title, size):
-        self.size, self.polls, self.closed, self.lines = size, 0, False, []
+        self.size, self.views, self.closed, self.lines = size, 0, False, []
+        self.todo = dict(self.script)
         ScriptedWindow.opened.append(self)
 
     def set_view(self, rgb):
         assert rgb.shape == (self.size[1], self.size[0], 3) and rgb.dtype == np.uint8
+        self.views += 1
 
     def keys(self):
-        self.polls += 1
-        return list(self.script.get(self.polls, []))
+        return list(self.todo.pop(self.views, []))
 
     def show(self, line):
         self.lines.append(line)
@@ -165,7 +167,7 @@ def rendered_frame(run: Path, t: float, what: str, size) -> np.ndarray:
     sub = run / f"render_{what}_{t:.6f}"
     assert cli.main(["render", str(run), "--what", what, "--times", repr(t), "--size", f"{size[0]}x{size[1]}",
                      "--out", str(sub), "--piv-format", "none"]) == 0
-    return iio.imread(sub / "frames" / f"{what}_000000.png")[..., :3]
+    return iio.imread(sub / f"{what}_000000.png")[..., :3]
 
 
 def particle_area(run: Path, what: str, size):
@@ -200,7 +202,7 @@ def assert_same_picture(view: np.ndarray, frame: np.ndarray, area) -> None:
 @pytest.mark.slow
 def test_a_run_stopped_from_the_live_view_is_interrupted_and_resumes_bit_for_bit(scripted, reference, tmp_path):
     out = tmp_path / "cut"
-    scripted.script = {4: ["Escape"]}
+    scripted.script = {2: ["Escape"]}  # at the view of t = 0.01 s
     assert cli.main(["run", HYDRO, "--out", str(out), "--gui", *SMALL]) == 1
     man = json.loads((out / "manifest.json").read_text())
     assert man["status"] == "interrupted" and "stopped from the live view" in man["reason"]
@@ -219,8 +221,9 @@ def test_a_run_stopped_from_the_live_view_is_interrupted_and_resumes_bit_for_bit
 @pytest.mark.slow
 def test_the_saved_view_is_tmps_renders_frame_of_its_snapshot(scripted, tmp_path):
     out = tmp_path / "run"
-    # poll 1: the first view (t = 0), pressure; then at later views: save, vorticity and save
-    scripted.script = {3: ["s"], 5: ["w"], 6: ["s"]}
+    # views at t = 0, 0.01, 0.02 s (then vorticity, redrawn), 0.03 s: save at 0.01 s, switch at 0.02 s,
+    # save at 0.03 s
+    scripted.script = {2: ["s"], 3: ["w"], 5: ["s"]}
     size = f"{SIZE[0]}x{SIZE[1]}"
     assert cli.main(["run", HYDRO, "--out", str(out), "--gui", "--gui-size", size, *SMALL]) == 0
     views = sorted((out / live.VIEWS).glob("view_*.png"))
