@@ -16,6 +16,7 @@ import pytest
 from tmps import cli
 from tmps.outputs.snapshots import STATE_ARRAYS, list_snapshots, load_snapshot
 from tmps.render import live
+from tmps.render.compare import particle_area, picture_difference
 from tmps.render.controls import Actions, Controls, handle, status_line
 from tmps.render.xvfb import VirtualDisplay, missing_reason
 
@@ -63,7 +64,7 @@ def test_the_save_key_counts_each_press():
 def test_escape_or_closing_the_window_stops_and_nothing_after_it_applies():
     for key in ("Escape", "WMClose"):
         s, a = handle(Controls(), ["s", key, " ", "v"])
-        assert a.stop and a.saves == 1 and not s.paused and s.field == "pressure"
+        assert a.stop == key and a.saves == 1 and not s.paused and s.field == "pressure"
 
 
 def test_unknown_keys_change_nothing():
@@ -170,42 +171,19 @@ def rendered_frame(run: Path, t: float, what: str, size) -> np.ndarray:
     return iio.imread(sub / f"{what}_000000.png")[..., :3]
 
 
-def particle_area(run: Path, what: str, size):
-    """(c0, r0, c1, r1) px of the particle area of ``run``'s frames at ``size``."""
-    from tmps.render.data import load_manifest, run_l0, view_domain
-    from tmps.render.frame import FrameRenderer
-    from tmps.render.options import FrameOptions
-
-    first = load_snapshot(list_snapshots(run)[0])
-    l0 = run_l0(load_manifest(run), first)
-    return FrameRenderer(view_domain(load_manifest(run), first, l0), l0, what, FrameOptions(size=size)).view.clip
-
-
 def assert_same_picture(view: np.ndarray, frame: np.ndarray, area) -> None:
-    """Issue 33's match: every wall pixel of one within 2 px of a wall pixel of the other, and
-    the median colour difference over the fluid's pixels at most 12/255."""
-    from scipy.ndimage import distance_transform_edt
-
-    assert view.shape == frame.shape
-    c0, r0, c1, r1 = area
-    view, frame = view[r0:r1, c0:c1].astype(int), frame[r0:r1, c0:c1].astype(int)
-    grey = lambda im, g: np.all(np.abs(im - g) <= 3, axis=-1)  # noqa: E731
-    wv, wf = grey(view, 128), grey(frame, 128)
-    assert wv.sum() > 100 and wf.sum() > 100
-    assert distance_transform_edt(~wf)[wv].max() <= 2 and distance_transform_edt(~wv)[wf].max() <= 2
-    fluid = ~(grey(frame, 128) | grey(frame, 205) | grey(frame, 255))
-    assert fluid.sum() > 1000
-    diff = np.abs(view - frame).mean(axis=-1)[fluid]
-    assert np.median(diff) <= 12
+    """Issue 33's match: walls within 2 px, median fluid colour difference at most 12/255."""
+    wall_px, fluid_diff = picture_difference(view, frame, area)
+    assert wall_px <= 2 and fluid_diff <= 12, (wall_px, fluid_diff)
 
 
 @pytest.mark.slow
 def test_a_run_stopped_from_the_live_view_is_interrupted_and_resumes_bit_for_bit(scripted, reference, tmp_path):
     out = tmp_path / "cut"
-    scripted.script = {2: ["Escape"]}  # at the view of t = 0.01 s
+    scripted.script = {2: ["WMClose"]}  # the window closed at the view of t = 0.01 s
     assert cli.main(["run", HYDRO, "--out", str(out), "--gui", *SMALL]) == 1
     man = json.loads((out / "manifest.json").read_text())
-    assert man["status"] == "interrupted" and "stopped from the live view" in man["reason"]
+    assert man["status"] == "interrupted" and "stopped from the live view (its window closed)" in man["reason"]
     assert 0 < man["t"] < 0.03 and (out / "checkpoint" / "state.npz").exists()
     assert scripted.opened[0].closed
     assert cli.main(["run", HYDRO, "--resume", str(out), "--quiet", "--no-render"]) == 0
@@ -292,7 +270,7 @@ def wait_for(check, timeout: float, what: str):
 @pytest.mark.slow
 @pytest.mark.skipif(bool(missing_reason()) or shutil.which("xdotool") is None,
                     reason=missing_reason() or "xdotool is not installed (Debian: apt-get install xdotool)")
-def test_under_xvfb_the_keys_pause_save_and_stop_and_the_saved_view_is_the_rendered_frame(tmp_path):
+def test_under_xvfb_the_keys_pause_and_save_closing_stops_and_the_saved_view_is_the_rendered_frame(tmp_path):
     out = tmp_path / "run"
     args = ["--l0", "4e-3", "--t-end", "0.3", "--snapshot-every", "0.01", "--checkpoint-every", "0.01"]
     with VirtualDisplay((1024, 900)) as display:
@@ -309,7 +287,7 @@ def test_under_xvfb_the_keys_pause_save_and_stop_and_the_saved_view_is_the_rende
             key("s")
             saved = wait_for(lambda: sorted((out / live.VIEWS).glob("view_*.png")), 30, "the saved view")
             shot = np.asarray(display.grab())  # the window on the screen holds the saved view
-            key("Escape")
+            display.close_window(int(win))  # the close button's message
             _, err = proc.communicate(timeout=60)
         finally:
             if proc.poll() is None:
@@ -317,7 +295,7 @@ def test_under_xvfb_the_keys_pause_save_and_stop_and_the_saved_view_is_the_rende
                 proc.wait()
     assert proc.returncode == 1, err
     man = json.loads((out / "manifest.json").read_text())
-    assert man["status"] == "interrupted" and "live view" in man["reason"], man["reason"]
+    assert man["status"] == "interrupted" and "live view (its window closed)" in man["reason"], man["reason"]
     assert t_paused["status"] == "running" and (out / "checkpoint" / "state.npz").exists()
     import imageio.v3 as iio
 

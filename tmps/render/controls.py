@@ -42,11 +42,11 @@ class Controls:
 @dataclass(frozen=True)
 class Actions:
     """What one batch of key presses asks for: redraw the view (its field changed), save it
-    (how many times), stop the run."""
+    (how many times), stop the run (``stop``: the key that asked, '' for none)."""
 
     redraw: bool = False
     saves: int = 0
-    stop: bool = False
+    stop: str = ""
 
 
 def handle(state: Controls, events: Iterable[str]) -> tuple[Controls, Actions]:
@@ -56,7 +56,7 @@ def handle(state: Controls, events: Iterable[str]) -> tuple[Controls, Actions]:
     redraw, saves = False, 0
     for key in events:
         if key in STOP:
-            return state, Actions(redraw=redraw, saves=saves, stop=True)
+            return state, Actions(redraw=redraw, saves=saves, stop=key)
         if key == PAUSE:
             state = replace(state, paused=not state.paused, stepping=False)
         elif key in STEP and state.paused:
@@ -67,7 +67,7 @@ def handle(state: Controls, events: Iterable[str]) -> tuple[Controls, Actions]:
             field = FIELD_KEYS.get(key) or KINDS[(KINDS.index(state.field) + 1) % len(KINDS)]
             if field != state.field:
                 state, redraw = replace(state, field=field), True
-    return state, Actions(redraw=redraw, saves=saves, stop=False)
+    return state, Actions(redraw=redraw, saves=saves)
 
 
 def status_line(state: Controls, t: float | None) -> str:

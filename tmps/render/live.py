@@ -236,7 +236,8 @@ class LiveView:
         for _ in range(actions.saves):
             self.save()
         if actions.stop:
-            self.stop_reason = "stopped from the live view"
+            how = "its window closed" if actions.stop == "WMClose" else actions.stop
+            self.stop_reason = f"stopped from the live view ({how})"
             self.close()
 
     def save(self) -> Path | None:
