@@ -107,12 +107,12 @@ def test_gui_parses_a_field_and_bare_gui_is_pressure():
 
 
 def test_saved_views_are_numbered_after_those_there_and_never_overwritten(tmp_path):
-    first = live.next_view_path(tmp_path, 0.25)
-    assert first.name == "view_001_t0.250000s.png" and live.saved_view_time(first) == 0.25
+    first = live.next_view_path(tmp_path, "vorticity", 0.25)
+    assert first.name == "view_001_vorticity_t0.250000s.png" and live.saved_view(first) == ("vorticity", 0.25)
     first.parent.mkdir()
     first.write_bytes(b"x")
-    (first.parent / "view_007_t0.100000s.png").write_bytes(b"x")
-    assert live.next_view_path(tmp_path, 0.1).name == "view_008_t0.100000s.png"
+    (first.parent / "view_007_pressure_t0.100000s.png").write_bytes(b"x")
+    assert live.next_view_path(tmp_path, "pressure", 0.1).name == "view_008_pressure_t0.100000s.png"
 
 
 # ----------------------------------------------------------------------------- a scripted window
@@ -209,8 +209,9 @@ def test_the_saved_view_is_tmps_renders_frame_of_its_snapshot(scripted, tmp_path
     snap_times = [float(load_snapshot(p)["t"]) for p in list_snapshots(out)]
     import imageio.v3 as iio
 
-    for view, what in zip(views, ("pressure", "vorticity")):
-        t = live.saved_view_time(view)
+    assert [live.saved_view(v)[0] for v in views] == ["pressure", "vorticity"]
+    for view in views:
+        what, t = live.saved_view(view)
         assert min(abs(t - s) for s in snap_times) < 1e-6  # a view is a snapshot's
         assert_same_picture(iio.imread(view)[..., :3], rendered_frame(out, t, what, SIZE),
                             particle_area(out, what, SIZE))
@@ -301,7 +302,8 @@ def test_under_xvfb_the_keys_pause_and_save_closing_stops_and_the_saved_view_is_
 
     view = iio.imread(saved[0])[..., :3]
     assert view.shape == (SIZE[1], SIZE[0], 3)
-    t = live.saved_view_time(saved[0])
+    what, t = live.saved_view(saved[0])
+    assert what == "pressure"
     assert_same_picture(view, rendered_frame(out, t, "pressure", SIZE), particle_area(out, "pressure", SIZE))
     # the view is on the screen pixel for pixel (the window at the top left, within its border: Xvfb has
     # no window manager)

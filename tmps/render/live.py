@@ -59,19 +59,19 @@ def parse_size(text: str) -> tuple[int, int]:
     return w, h
 
 
-def saved_view_time(path: Path) -> float:
-    """The simulated time (s) of a saved view, from its name ``view_NNN_tT.TTTTTTs.png``."""
-    m = re.search(r"_t([0-9.eE+-]+)s\.png$", Path(path).name)
+def saved_view(path: Path) -> tuple[str, float]:
+    """(field, simulated time s) of a saved view, from its name ``view_NNN_FIELD_tT.TTTTTTs.png``."""
+    m = re.search(r"^view_\d+_([a-z]+)_t([0-9.eE+-]+)s\.png$", Path(path).name)
     if not m:
-        raise ValueError(f"{path} is not a saved view (view_NNN_tT.TTTTTTs.png)")
-    return float(m.group(1))
+        raise ValueError(f"{path} is not a saved view (view_NNN_FIELD_tT.TTTTTTs.png)")
+    return m.group(1), float(m.group(2))
 
 
-def next_view_path(out: Path, t: float) -> Path:
-    """``out/views/view_NNN_t....png``, numbered after every view already there (never overwrites)."""
+def next_view_path(out: Path, field: str, t: float) -> Path:
+    """``out/views/view_NNN_FIELD_tT.png``, numbered after every view already there (never overwrites)."""
     folder = Path(out) / VIEWS
     taken = [int(m.group(1)) for p in folder.glob("view_*.png") if (m := re.match(r"view_(\d+)_", p.name))]
-    return folder / f"view_{max(taken, default=0) + 1:03d}_t{t:.6f}s.png"
+    return folder / f"view_{max(taken, default=0) + 1:03d}_{field}_t{t:.6f}s.png"
 
 
 class TaichiWindow:
@@ -241,7 +241,7 @@ class LiveView:
             self.close()
 
     def save(self) -> Path | None:
-        """Write the view shown as ``views/view_NNN_tT.png``; a refused write is one line, the run goes on."""
+        """Write the view shown as ``views/view_NNN_FIELD_tT.png``; a refused write is one line, the run goes on."""
         from PIL import Image
 
         from ..errors import OutputError
@@ -249,7 +249,7 @@ class LiveView:
 
         if self.image is None:
             return None
-        path = next_view_path(self.out, float(self.snapshot["t"]))
+        path = next_view_path(self.out, self.controls.field, float(self.snapshot["t"]))
         try:
             with atomic_path(path) as tmp:
                 Image.fromarray(self.image).save(tmp, format="PNG")
