@@ -271,9 +271,9 @@ def wait_for(check, timeout: float, what: str):
 @pytest.mark.slow
 @pytest.mark.skipif(bool(missing_reason()) or shutil.which("xdotool") is None,
                     reason=missing_reason() or "xdotool is not installed (Debian: apt-get install xdotool)")
-def test_under_xvfb_the_keys_pause_and_save_closing_stops_and_the_saved_view_is_the_rendered_frame(tmp_path):
+def test_under_xvfb_the_keys_pause_step_and_save_closing_stops_and_the_saved_view_is_the_rendered_frame(tmp_path):
     out = tmp_path / "run"
-    args = ["--l0", "4e-3", "--t-end", "0.3", "--snapshot-every", "0.01", "--checkpoint-every", "0.01"]
+    args = ["--l0", "4e-3", "--t-end", "2", "--snapshot-every", "0.01", "--checkpoint-every", "0.01"]
     with VirtualDisplay((1024, 900)) as display:
         proc = subprocess.Popen([sys.executable, "-m", "tmps.cli", "run", HYDRO, "--out", str(out), *args,
                                  "--quiet", "--no-render", "--gui", "--gui-size", f"{SIZE[0]}x{SIZE[1]}"],
@@ -282,8 +282,17 @@ def test_under_xvfb_the_keys_pause_and_save_closing_stops_and_the_saved_view_is_
             win = wait_for(lambda: xdotool(display, "search", "--name", "tmps: hydrostatic").split(), 120,
                            "the live window")[0]
             key = lambda k: xdotool(display, "windowfocus", "--sync", win, "key", k)  # noqa: E731
+            count = lambda: len(list_snapshots(out))  # noqa: E731
+            wait_for(lambda: count() >= 3, 120, "the run to step (its kernels compiled)")
             key("space")
-            time.sleep(1.0)
+            time.sleep(1.5)
+            paused = count()
+            time.sleep(1.5)
+            assert count() == paused, "the run went on while paused"
+            key("n")  # one view more (the next snapshot's), then paused again
+            wait_for(lambda: count() == paused + 1, 60, "the step to the next view")
+            time.sleep(1.5)
+            assert count() == paused + 1, "the run went on after one step"
             t_paused = json.loads((out / "manifest.json").read_text())
             key("s")
             saved = wait_for(lambda: sorted((out / live.VIEWS).glob("view_*.png")), 30, "the saved view")
@@ -303,7 +312,7 @@ def test_under_xvfb_the_keys_pause_and_save_closing_stops_and_the_saved_view_is_
     view = iio.imread(saved[0])[..., :3]
     assert view.shape == (SIZE[1], SIZE[0], 3)
     what, t = live.saved_view(saved[0])
-    assert what == "pressure"
+    assert what == "pressure" and t == pytest.approx(float(load_snapshot(list_snapshots(out)[-1])["t"]), abs=1e-6)
     assert_same_picture(view, rendered_frame(out, t, "pressure", SIZE), particle_area(out, "pressure", SIZE))
     # the view is on the screen pixel for pixel (the window at the top left, within its border: Xvfb has
     # no window manager)
