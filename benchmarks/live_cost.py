@@ -25,8 +25,8 @@ from tmps.render.xvfb import VirtualDisplay, missing_reason  # noqa: E402
 
 
 def one_run(scene: str, preset: str | None, out: Path, gui: str | None, display: VirtualDisplay,
-            screenshot: Path | None = None, at_s: float = 0.0) -> tuple[float, float]:
-    """(process wall s, manifest wall_s) of one run."""
+            screenshot: Path | None = None, at_s: float = 0.0) -> tuple[float, float, float]:
+    """(process wall s, manifest wall_s, the manifest's frames stage s: the live view's own time) of one run."""
     cmd = [sys.executable, "-m", "tmps.cli", "run", scene, "--out", str(out), "--force", "--no-render", "--quiet"]
     cmd += ["--preset", preset] if preset else []
     cmd += ["--gui", gui] if gui else []
@@ -42,7 +42,8 @@ def one_run(scene: str, preset: str | None, out: Path, gui: str | None, display:
     wall = time.monotonic() - t0
     if proc.returncode != 0:
         raise SystemExit(f"live_cost: {' '.join(cmd)} failed: {err.strip().splitlines()[-1:]}")
-    return wall, float(json.loads((out / "manifest.json").read_text())["wall_s"])
+    man = json.loads((out / "manifest.json").read_text())
+    return wall, float(man["wall_s"]), float((man.get("stage_seconds") or {}).get("frames", 0.0))
 
 
 def main() -> int:
@@ -63,15 +64,19 @@ def main() -> int:
         for k in range(args.repeat):
             for label, gui in (("without", None), ("with", args.field)):
                 shot = args.screenshot if (gui and k == 0) else None
-                wall, man = one_run(args.scene, args.preset, Path(tmp) / label, gui, display, shot, args.at)
-                rows[label].append((wall, man))
-                print(f"{label:>7} --gui {args.field}: process {wall:.1f} s, manifest wall_s {man:.1f} s", flush=True)
+                wall, man, live = one_run(args.scene, args.preset, Path(tmp) / label, gui, display, shot, args.at)
+                rows[label].append((wall, man, live))
+                print(f"{label:>7} --gui {args.field}: process {wall:.1f} s, manifest wall_s {man:.1f} s, "
+                      f"of which the live view {live:.1f} s", flush=True)
     w0 = statistics.median(r[0] for r in rows["without"])
     w1 = statistics.median(r[0] for r in rows["with"])
     m0 = statistics.median(r[1] for r in rows["without"])
     m1 = statistics.median(r[1] for r in rows["with"])
     print(f"median process wall: {w0:.1f} s without, {w1:.1f} s with: ratio {w1 / w0:.3f}")
     print(f"median manifest wall_s: {m0:.1f} s without, {m1:.1f} s with: ratio {m1 / m0:.3f}")
+    # on a loaded machine the runs' own speed varies more than the view costs; its own time does not
+    own = statistics.median(r[2] / (r[1] - r[2]) for r in rows["with"])
+    print(f"the live view's own time over the rest of the run (median): {own:.3f}, i.e. a ratio of {1 + own:.3f}")
     return 0
 
 

@@ -12,7 +12,9 @@ When: the view is redrawn when a snapshot is written (the renderer needs its tim
 file), at most as often as keeps its cost under ``BUDGET`` of the run's wall time (a snapshot
 whose redraw would exceed it is skipped; the next one is drawn); the window is pumped for key
 presses at most every ``PUMP_S`` seconds of wall time while the run goes on, often while
-paused.  A classroom run with the view costs at most ~1.2 times one without it.
+paused.  The view's own time is the manifest's ``frames`` stage: 2.9 s of a 31.7 s classroom
+run with ``--gui vorticity``, which took 1.15 times the run without it under Xvfb (the median
+of three pairs on the loaded 2-core machine, ``benchmarks/live_cost.py``).
 
 The window itself (``TaichiWindow``) is one small adapter; tests hand ``LiveView`` a fake one.
 Where no display exists, ``LiveView`` refuses before Taichi starts (one line).
@@ -34,8 +36,8 @@ import numpy as np
 from .controls import Actions, Controls, handle, status_line
 from .options import KINDS
 
-BUDGET = 0.15  # the view's redraws and pumps may take this share of the run's wall time
-PUMP_S = 0.25  # s of wall time between key polls while the run goes on
+BUDGET = 0.12  # the view's redraws (and the pumps between them) may take this share of the run's wall time
+PUMP_S = 0.3  # s of wall time between key polls while the run goes on (one costs ~8 ms at 670x820 px)
 PAUSED_PUMP_S = 0.03  # s between key polls while paused
 STRIP_PX = 22  # the status line's strip under the view (px)
 DEFAULT_HEIGHT = 800  # px: the view's height without --gui-size; the width follows the frame's aspect
