@@ -218,25 +218,42 @@ def test_the_saved_view_is_tmps_renders_frame_of_its_snapshot(scripted, tmp_path
     assert any("vorticity running" in ln for ln in scripted.opened[0].lines)
 
 
+class Scene:
+    name, numerics = "s", type("N", (), {"l0": 1e-3})
+
+
+def bare_view(monkeypatch, tmp_path, keys=(), render_s: float = 0.0):
+    """A LiveView whose window returns ``keys`` (one list per poll) and whose render takes
+    ``render_s`` seconds and counts its calls (``view.drawn``)."""
+    todo = iter(keys)
+
+    class Window(ScriptedWindow):
+        def keys(self):
+            return next(todo, [])
+
+    view = live.LiveView(Scene, tmp_path, window=Window)
+    view.drawn = 0
+
+    def render():
+        view.drawn += 1
+        time.sleep(render_s)
+        return np.zeros((SIZE[1], SIZE[0], 3), np.uint8)
+
+    monkeypatch.setattr(view, "render", render)
+    monkeypatch.setattr(view, "frame_setup", lambda snap: (None, 1e-3, type("O", (), {"size": SIZE})))
+    return view
+
+
+def host():
+    return {"pos": np.zeros((1, 2))}
+
+
 def test_a_paused_view_waits_steps_one_view_and_stops_on_a_signal(monkeypatch, tmp_path):
     """The pause loop in isolation: paused, it polls until a step (then runs to the next
     snapshot's view and pauses again) or until the run's stop signals arrive."""
     monkeypatch.setattr(live, "PAUSED_PUMP_S", 0.0)
     monkeypatch.setattr(live, "BUDGET", 1e9)
-
-    class Scene:
-        name, numerics = "s", type("N", (), {"l0": 1e-3})
-
-    keys = iter([[" "], [], ["n"], [], [], [], []])
-
-    class Window(ScriptedWindow):
-        def keys(self):
-            return next(keys, [])
-
-    view = live.LiveView(Scene, tmp_path, window=Window)
-    monkeypatch.setattr(view, "render", lambda: np.zeros((SIZE[1], SIZE[0], 3), np.uint8))
-    monkeypatch.setattr(view, "frame_setup", lambda snap: (None, 1e-3, type("O", (), {"size": SIZE})))
-    host = lambda: {"pos": np.zeros((1, 2))}  # noqa: E731
+    view = bare_view(monkeypatch, tmp_path, [[" "], [], ["n"]])
     view.update(0.0, host, snapshot=True)  # first view; the space press pauses; 'n' steps
     assert view.controls.paused and view.controls.stepping
     view.update(0.001, host, snapshot=False)  # stepping: no wait between snapshots
@@ -248,7 +265,24 @@ def test_a_paused_view_waits_steps_one_view_and_stops_on_a_signal(monkeypatch, t
 
     view.interrupted = interrupted
     view.update(0.002, host, snapshot=True)  # the next view: paused again, waits until the signal
-    assert view.controls.paused and not view.controls.stepping and stop["n"] == 4
+    assert view.controls.paused and not view.controls.stepping and stop["n"] == 4 and view.drawn == 2
+
+
+def test_after_a_redraw_the_snapshots_of_its_budget_gap_are_not_drawn_but_the_first_delays_none(
+        monkeypatch, tmp_path):
+    monkeypatch.setattr(live, "BUDGET", 0.2)  # a redraw of c seconds, then none for 4 c
+    view = bare_view(monkeypatch, tmp_path, render_s=0.02)
+    view.update(0.0, host, snapshot=True)
+    view.update(0.01, host, snapshot=True)  # at once: the first redraw (imports, window) delays nothing
+    assert view.drawn == 2
+    assert view.next_redraw - time.monotonic() >= 0.05  # at least 4 x 0.02 s minus this line's delay
+    view.update(0.02, host, snapshot=True)
+    assert view.drawn == 2
+    time.sleep(max(0.0, view.next_redraw - time.monotonic()) + 0.01)
+    view.update(0.03, host, snapshot=True)
+    assert view.drawn == 3
+    view.update(0.035, host, snapshot=False)  # no snapshot, no redraw
+    assert view.drawn == 3
 
 
 # ----------------------------------------------------------------------------- a real window, under Xvfb

@@ -9,10 +9,11 @@ difference: a velocity view's colour range is 0 to a round number above the top 
 so far in the run, where ``tmps render`` takes the top over every frame it draws.
 
 When: the view is redrawn when a snapshot is written (the renderer needs its time to match a
-file), at most as often as keeps its cost under ``BUDGET`` of the run's wall time (a snapshot
-whose redraw would exceed it is skipped; the next one is drawn); the window is pumped for key
-presses at most every ``PUMP_S`` seconds of wall time while the run goes on, often while
-paused.  The view's own time is the manifest's ``frames`` stage: 2.9 s of a 31.7 s classroom
+file), at most as often as keeps its cost under ``BUDGET`` of the run's wall time: after a
+redraw that took c seconds, the snapshots of the next c (1 - BUDGET) / BUDGET seconds are not
+drawn (the first redraw, which pays for the imports and the window, delays nothing); the window
+is pumped for key presses at most every ``PUMP_S`` seconds of wall time while the run goes on,
+often while paused.  The view's own time is the manifest's ``frames`` stage: 2.9 s of a 31.7 s classroom
 run with ``--gui vorticity``, which took 1.15 times the run without it under Xvfb (the median
 of three pairs on the loaded 2-core machine, ``benchmarks/live_cost.py``).
 
@@ -136,8 +137,8 @@ class LiveView:
         self.snapshot: dict | None = None  # the arrays of the view shown (a snapshot's), with t and l0
         self.image: np.ndarray | None = None  # the view shown, (H, W, 3) uint8
         self.saved: list[Path] = []
-        self.spent = 0.0  # s of wall time spent in this object
-        self.t_open = None  # monotonic time of the first update
+        self.spent = 0.0  # s of wall time spent in ``update`` while running (waits while paused excluded)
+        self.next_redraw = -np.inf  # monotonic time before which a snapshot is not drawn (the budget)
         self.last_pump = -np.inf
         self._renderers = None
         self._frame = None  # (domain, l0, FrameOptions) of the run's frames, from its manifest and first snapshot
@@ -204,24 +205,24 @@ class LiveView:
         if self.stop_reason or self.closed:
             return
         start = time.monotonic()
-        if self.t_open is None:
-            self.t_open = start
         first = self.image is None
-        if snapshot and (first or self.controls.paused or self.spent <= BUDGET * (start - self.t_open)):
+        if snapshot and (first or self.controls.paused or start >= self.next_redraw):
             self.snapshot = dict(host(), t=float(t), l0=float(self.scene.numerics.l0))
             self.redraw()
             if self.controls.stepping:
                 self.controls = replace(self.controls, stepping=False)
             self.pump()
+            cost = time.monotonic() - start
+            # the next redraw after a gap that keeps this one's share at BUDGET; the first one's cost
+            # (imports, the window, the renderer's set-up: seconds) is paid once and does not delay it
+            self.next_redraw = time.monotonic() + (0.0 if first else cost * (1 - BUDGET) / BUDGET)
         elif self.window is not None and start - self.last_pump >= PUMP_S:
             self.pump()
         self.spent += time.monotonic() - start
-        paused = time.monotonic()
         while self.controls.paused and not self.controls.stepping and not self.stop_reason \
                 and not self.interrupted():
             time.sleep(PAUSED_PUMP_S)
             self.pump()
-        self.t_open += time.monotonic() - paused  # time paused is neither the run's nor the view's
 
     def pump(self) -> None:
         """Show the view, read the keys, act on them."""
