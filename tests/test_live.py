@@ -285,6 +285,18 @@ def test_after_a_redraw_the_snapshots_of_its_budget_gap_are_not_drawn_but_the_fi
     assert view.drawn == 3
 
 
+def test_pausing_shows_the_last_snapshot_though_the_budget_skipped_it(monkeypatch, tmp_path):
+    monkeypatch.setattr(live, "BUDGET", 0.2)
+    monkeypatch.setattr(live, "PUMP_S", 0.0)  # a poll at every update
+    view = bare_view(monkeypatch, tmp_path, [[], [], [], [" "]], render_s=0.02)
+    view.interrupted = lambda: True  # the pause loop returns at once
+    for t in (0.0, 0.01, 0.02):  # the third is within the second's budget gap: not drawn
+        view.update(t, host, snapshot=True)
+    assert view.drawn == 2 and view.snapshot["t"] == 0.01 and view.latest["t"] == 0.02
+    view.update(0.025, host, snapshot=False)  # the space press
+    assert view.controls.paused and view.drawn == 3 and view.snapshot["t"] == 0.02
+
+
 # ----------------------------------------------------------------------------- a real window, under Xvfb
 
 def xdotool(display: VirtualDisplay, *args: str) -> str:

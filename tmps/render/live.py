@@ -11,7 +11,8 @@ so far in the run, where ``tmps render`` takes the top over every frame it draws
 When: the view is redrawn when a snapshot is written (the renderer needs its time to match a
 file), at most as often as keeps its cost under ``BUDGET`` of the run's wall time: after a
 redraw that took c seconds, the snapshots of the next c (1 - BUDGET) / BUDGET seconds are not
-drawn (the first redraw, which pays for the imports and the window, delays nothing); the window
+drawn (the first redraw, which pays for the imports and the window, delays nothing; pausing
+draws the last snapshot, if the budget skipped it, so a paused view is never stale); the window
 is pumped for key presses at most every ``PUMP_S`` seconds of wall time while the run goes on,
 often while paused.  The view's own time is the manifest's ``frames`` stage: 2.9 s of a 31.7 s classroom
 run with ``--gui vorticity``, which took 1.15 times the run without it under Xvfb (the median
@@ -135,6 +136,7 @@ class LiveView:
         self.window = None
         self.closed = False  # the run is over or stopped: no window is opened again
         self.snapshot: dict | None = None  # the arrays of the view shown (a snapshot's), with t and l0
+        self.latest: dict | None = None  # the arrays of the last snapshot written, drawn or not
         self.image: np.ndarray | None = None  # the view shown, (H, W, 3) uint8
         self.saved: list[Path] = []
         self.spent = 0.0  # s of wall time spent in ``update`` while running (waits while paused excluded)
@@ -206,8 +208,10 @@ class LiveView:
             return
         start = time.monotonic()
         first = self.image is None
+        if snapshot:  # kept, drawn or not (its arrays were fetched to write it): a pause shows it
+            self.latest = dict(host(), t=float(t), l0=float(self.scene.numerics.l0))
         if snapshot and (first or self.controls.paused or start >= self.next_redraw):
-            self.snapshot = dict(host(), t=float(t), l0=float(self.scene.numerics.l0))
+            self.snapshot = self.latest
             self.redraw()
             if self.controls.stepping:
                 self.controls = replace(self.controls, stepping=False)
@@ -229,7 +233,11 @@ class LiveView:
         window = self._window()
         window.show(status_line(self.controls, None if self.snapshot is None else self.snapshot["t"]))
         self.last_pump = time.monotonic()
+        was_paused = self.controls.paused
         self.controls, actions = handle(self.controls, window.keys())
+        if self.controls.paused and not was_paused and self.latest is not self.snapshot:
+            self.snapshot = self.latest  # pausing shows the last snapshot, though the budget skipped it
+            actions = replace(actions, redraw=True)
         self.act(actions)
 
     def act(self, actions: Actions) -> None:
