@@ -14,9 +14,10 @@ redraw that took c seconds, the snapshots of the next c (1 - BUDGET) / BUDGET se
 drawn (the first redraw, which pays for the imports and the window, delays nothing; pausing
 draws the last snapshot, if the budget skipped it, so a paused view is never stale); the window
 is pumped for key presses at most every ``PUMP_S`` seconds of wall time while the run goes on,
-often while paused.  The view's own time is the manifest's ``frames`` stage: 2.9 s of a 31.7 s classroom
-run with ``--gui vorticity``, which took 1.15 times the run without it under Xvfb (the median
-of three pairs on the loaded 2-core machine, ``benchmarks/live_cost.py``).
+often while paused.  Measured (``benchmarks/live_cost.py``, three interleaved pairs of
+classroom runs under Xvfb, the 2-core machine at load 7): the view's own time (the manifest's
+``frames`` stage) is 11 % of the rest of a ``--gui vorticity`` run; its wall time is 1.19 times
+the run's without it (median; the pairs 1.09, 1.19, 1.68), its CPU time 1.16 times.
 
 The window itself (``TaichiWindow``) is one small adapter; tests hand ``LiveView`` a fake one.
 Where no display exists, ``LiveView`` refuses before Taichi starts (one line).
@@ -38,7 +39,7 @@ import numpy as np
 from .controls import Actions, Controls, handle, status_line
 from .options import KINDS
 
-BUDGET = 0.12  # the view's redraws (and the pumps between them) may take this share of the run's wall time
+BUDGET = 0.10  # the view's redraws (and the pumps between them) may take this share of the run's wall time
 PUMP_S = 0.3  # s of wall time between key polls while the run goes on (one costs ~8 ms at 670x820 px)
 PAUSED_PUMP_S = 0.03  # s between key polls while paused
 STRIP_PX = 22  # the status line's strip under the view (px)

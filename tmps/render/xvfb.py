@@ -59,6 +59,11 @@ class VirtualDisplay:
         """The environment of a process that draws on this display."""
         return {**os.environ, "DISPLAY": self.name}
 
+    def cpu_s(self) -> float:
+        """CPU seconds the X server has used so far (Linux /proc)."""
+        fields = Path(f"/proc/{self.proc.pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
     def grab(self):
         """The screen as a Pillow RGB image."""
         from PIL import ImageGrab
