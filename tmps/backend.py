@@ -21,7 +21,10 @@ refuses different ones.
                sums, vectorised for the host's SIMD width, so each CPU kind rounds
                a run differently.  Off compiles the sums in program order: a
                round-off twin of the same run, as another CPU's vector width is
-               (``benchmarks/scheme_targets.py`` runs both).
+               (``benchmarks/scheme_targets.py`` runs both).  ``TMPS_FAST_MATH=0``
+               (or ``1``) in the environment overrides the argument for every
+               ``init`` of the process and of the runs it starts: the switch that
+               runs the whole test suite as that twin (README, "Tests").
 """
 
 from __future__ import annotations
@@ -61,12 +64,28 @@ def resolve_arch(arch: str | None) -> str:
     return arch
 
 
+FAST_MATH_ENV = "TMPS_FAST_MATH"
+
+
+def resolve_fast_math(fast_math: bool) -> bool:
+    """The fast-math setting to use: ``$TMPS_FAST_MATH`` (0/1, false/true, off/on) where set, else the argument."""
+    env = os.environ.get(FAST_MATH_ENV, "").strip().lower()
+    if not env:
+        return bool(fast_math)
+    if env in ("0", "false", "off", "no"):
+        return False
+    if env in ("1", "true", "on", "yes"):
+        return True
+    raise BackendError(f"{FAST_MATH_ENV}={env!r} is not one of 0, 1, false, true, off, on")
+
+
 def init(arch: str | None = None, precision: str = "f64", threads: int | None = None,
          profiler: bool = False, fast_math: bool = True) -> Backend:
     """Initialise Taichi once for this process and return the settings in force; ``profiler``
     turns on Taichi's kernel profiler (``benchmarks/kernel_profile.py``)."""
     global _current
     arch = resolve_arch(arch)
+    fast_math = resolve_fast_math(fast_math)
     if precision not in PRECISIONS:
         raise BackendError(f"precision {precision!r} is not one of {', '.join(PRECISIONS)}")
     if threads is not None and not (1 <= int(threads) <= 1024):
