@@ -1,12 +1,14 @@
 """The documentation holds together: every relative link in README.md and docs/ resolves to a
 file (and an ``#anchor`` to a heading of it), the README stays a short reference whose first
-bash block is the two commands ``.ci/run`` runs, and no text points outside the repository.
+bash block is the two commands ``.ci/run`` runs, no text points outside the repository, and every
+table generated from a result file (``docs/generate.py``) is what its result file gives today.
 
 Fast: reads files only, runs no simulation.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import re
 from pathlib import Path
 
@@ -117,3 +119,26 @@ def test_slug_follows_githubs_rule():
     assert slug("The paper's case (`scenes/pipe_in_tank.py`)") == "the-papers-case-scenespipe_in_tankpy"
     assert slug("Schemes: the physical model by name") == "schemes-the-physical-model-by-name"
     assert slug("The pipe at l0 = 2 mm (`tmps bench`)") == "the-pipe-at-l0--2-mm-tmps-bench"
+
+
+def _generator():
+    spec = importlib.util.spec_from_file_location("docs_generate", ROOT / "docs" / "generate.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_every_generated_table_is_what_its_result_file_gives():
+    """A figure lives in one result file; a table quoting it is regenerated in memory and must equal
+    the committed text (after changing a result file: ``python docs/generate.py``)."""
+    stale = _generator().check()
+    assert not stale, "stale generated table(s), run python docs/generate.py: " + ", ".join(stale)
+
+
+def test_the_run_times_benches_and_validation_tables_are_generated():
+    """The run times, the pipe and dam-break benches and validation's main tables are generated, so
+    their figures have one home under benchmarks/results/."""
+    names = {b.split(": ")[1] for b in _generator().blocks()}
+    want = {"run-times", "pipe-bench", "dam-bench", "peer-side-by-side", "pipe-convergence",
+            "hydrostatic-lattices", "still-tank", "classroom"}
+    assert want <= names, f"not generated: {sorted(want - names)}"
