@@ -354,7 +354,7 @@ def table(out: Path, scheme: str, described: str = "") -> tuple[str, dict, bool]
                 ok &= change < 1.5
                 conv.append(f"| pipe 1.0 -> 0.69 mm | {name} change | {change:.2f} % (twin means) | < 1.5 % | "
                             f"{'yes' if change < 1.5 else '**no**'} | {len(a)}+{len(b)} |")
-    head = (f"# Targets of the scheme issue: `{described or scheme}`\n\n"
+    head = (f"# Targets of the named schemes: `{described or scheme}`\n\n"
             "`python benchmarks/scheme_targets.py OUT --scheme " + (described or scheme) + "`; each figure's range over the "
             "twins run (shift0, shift0.5, shift0.25: list orders; nofastmath: fast-math off).\n\n"
             "| case | figure | over the twins | target | met on every twin | twins |\n|---|---|---|---|---|---|\n")

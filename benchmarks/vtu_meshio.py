@@ -1,4 +1,4 @@
-"""VTU through meshio against tmps/outputs/vtk.py (issue 31, item 4; asked by issue 13).
+"""VTU through meshio against tmps/outputs/vtk.py (is our own writer worth keeping?).
 
 One snapshot of the pipe's paper preset (l0 = 0.69 mm, about 21k particles), built without a
 run: the scene's initial particles, with the fields a running snapshot has (hydrostatic

@@ -101,7 +101,7 @@ PRESETS = {
     "wide_tank": {"width": 0.200},
     "no_tension": {"surface_tension": False},
     "square": {"lattice": "square"},
-    # the classroom variants of the geometry issue: an inclined pipe, a flared and a narrowed lower end
+    # the classroom variants of the geometry: an inclined pipe, a flared and a narrowed lower end
     "inclined": {"tilt": 30.0, "width": 0.2, "pipe_x": 0.06},  # a wider tank holds the leaning pipe
     "flared": {"end_width": 0.020},
     "narrowed": {"end_width": 0.006},

@@ -1,5 +1,5 @@
 """Stability at the extremes: each run either stays stable or stops with the
-documented error, keeping its outputs (issue: stability at the extremes)."""
+documented error, keeping its outputs."""
 
 import json
 import math
@@ -211,7 +211,7 @@ def test_dam_break_hitting_the_corner_does_not_pass_through(scenes_dir, tmp_path
 
 @pytest.mark.slow
 def test_still_tank_for_5_s_stays_still_gains_no_energy_and_keeps_its_pressure(scenes_dir, tmp_path):
-    """The free-surface issue's still-tank targets at the CI resolution l0 = 4 mm (the
+    """The free-surface study's still-tank targets at the CI resolution l0 = 4 mm (the
     study at 2 and 1 mm is benchmarks/free_surface_study.py): u_max after 0.2 s below
     0.01 sqrt(g H), the kinetic energy at 5 s at most 10 times its value at 0.25 s,
     no particle lost, and the total energy never above its initial value."""

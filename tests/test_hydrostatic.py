@@ -2,8 +2,8 @@
 
 l0 = 2 mm, 0.5 s simulated, averaged over t >= 0.2 s (after the lattice has
 settled under gravity).  Limits: the value measured on the 2-core x86-64 CI
-machine (Taichi 1.7.4) with the margin stated next to each; the foundation
-issue's acceptance figures (RMS 5 %, bottom row 3 %) are far looser.
+machine (Taichi 1.7.4) with the margin stated next to each; the first
+acceptance figures (RMS 5 %, bottom row 3 %) are far looser.
 """
 
 import numpy as np

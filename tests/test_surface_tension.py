@@ -297,7 +297,7 @@ def test_drop_of_water_holds_together_and_stays_still_for_half_a_second(tmp_path
     """The droplet scene's defaults (csf, nu = 1e-6, spp, dt an eighth of the capillary limit), a
     circle at R = 10 l0 (l0 = 0.5 mm) for 0.5 s: no particle beyond R + 3 l0 from the centroid
     (measured: the outermost stays at 1.000 R), kinetic energy below 1 % of sigma 2 pi R (the
-    issue's target; measured max 0.06 %), and the interior pressure (mean over 0.25-0.5 s)
+    study's target; measured max 0.06 %), and the interior pressure (mean over 0.25-0.5 s)
     within 20 % of sigma / R: measured +14.8 %, an error that falls with R (+7.2 % at R = 20 l0,
     +6.4 % at 30 l0; FINDINGS_csf_drop.md), so 1.35x.  The paper's chord model throws every particle
     by 0.5 s here."""
@@ -398,7 +398,7 @@ def test_elliptic_drop_oscillates_in_the_n2_mode_at_the_capillary_frequency(tmp_
     """Aspect b/a = 1.15 (deformation 0.14), R = 30 l0, nu = 5e-5: a damped cosine
     fitted to (<x^2> - <y^2>) / (<x^2> + <y^2>) over 0.16 s (1.5 periods) gives
     omega_0^2 = omega_d^2 + gamma^2 within 8 % of 6 sigma / (rho R^3) (measured +3.95 %;
-    2x for platform spread and the fit; the issue asked for 15 %)."""
+    2x for platform spread and the fit; the study's target was 15 %)."""
     scene, s = run_droplet(tmp_path_factory, "ellipse30", shape="ellipse", aspect=1.15, l0=5e-3 / 30,
                            t_end=0.16, series_every=2.0e-3, **{**PAPER, "nu": 5e-5})
     t, D = s["t"], s["deformation"]
