@@ -240,18 +240,17 @@ SURFACE_TENSION: dict[str, Param] = {
                       "two farthest outer partners) or csf (continuum surface force on the colour field, Brackbill "
                       "et al. 1992, Morris 2000: holds a drop of water together at water's viscosity with "
                       "capillary_factor 0.125)", choices=("chord", "csf")),
-    "re_csf": Param(4.0, "l0", "csf: support of the colour field's Wendland C2 kernel (3.0 lets a drop of water "
-                    "break up; measured)", (2.0, 6.0)),
-    "re_csf_smooth": Param(4.0, "l0", "csf: radius over which the band's curvature is averaged (0 = none: with "
-                           "the morris curvature the drop of water heats up 25 times faster; measured)", (0.0, 6.0)),
+    "re_csf": Param(4.0, "l0", "csf: support of the colour field's Wendland C2 kernel (a smaller one lets a drop "
+                    "of water break up: docs/method.md, \"Surface tension\")", (2.0, 6.0)),
+    "re_csf_smooth": Param(4.0, "l0", "csf: radius over which the band's curvature is averaged (0 = none: the "
+                           "drop of water heats up far faster; docs/method.md, \"Surface tension\")", (0.0, 6.0)),
     "csf_curvature": Param("corrected", "", "csf: the divergence of the normals, corrected (the kernel-gradient "
-                           "correction, Bonet and Lok 1999: kappa R = 1.03-1.13 on relaxed drops) or morris (Morris "
-                           "2000's scalar normalisation, biased by 1.4-1.7 and calibrated away on lattice circles: "
-                           "10 % weak on relaxed drops)", choices=("corrected", "morris")),
+                           "correction, Bonet and Lok 1999) or morris (Morris 2000's scalar normalisation, biased "
+                           "and calibrated away on lattice circles); how each reads 1/R: docs/method.md, "
+                           "\"Choices and their reasons\" (st_model)", choices=("corrected", "morris")),
     "capillary_factor": Param(1.0, "", "--dt auto: dt <= this times the capillary limit sqrt(rho l0^3 / "
-                              "(2 pi sigma)); a drop of water with csf at l0 = R/20 holds at 0.125, throws "
-                              "particles after 0.45 s at 0.25 and after 0.07-0.23 s at 0.5 (measured)",
-                              (0.01, 1.0)),
+                              "(2 pi sigma)); csf needs 0.125 (docs/method.md, \"Choices and their reasons\", "
+                              "st_model)", (0.01, 1.0)),
 }
 
 

@@ -116,10 +116,12 @@ PAPER2004 = Scheme(
     gradient's pair forces have no reaction.
     Checked on: the pipe's column (peaks and period against the paper's Fig. 9), the
     square drop's rounding at 100 times water's viscosity.
-    Known to fail: heats still water (97 mm/s in the still tank); column pressure noise
-    34.6 Pa at 2 mm; a drop of water at water's viscosity heats up and breaks apart within
-    about 0.05 s; on another CPU's vector width its Laplace-pressure refinement moves by
-    about 2 % (benchmarks/results/free_surface/).""")
+    Known to fail: heats still water (docs/validation.md, "Hydrostatic tank", the still-tank
+    table); a noisy column pressure (docs/validation.md, "The paper's case"); a drop of water
+    at water's viscosity heats up and breaks apart within a few hundredths of a second
+    (docs/method.md, "Choices and their reasons", st_model); its Laplace-pressure refinement
+    moves with the round-off, so its test's margin comes from twins of both compilations
+    (tests/test_surface_tension.py).""")
 
 REGULARISED = Scheme(
     "regularised", "a candidate for tmps: sum gradient, smooth weight plus a 20 Pa regulariser, Neumann walls, spp, csf",
