@@ -238,6 +238,24 @@ def classroom() -> str:
     return recorded("benchmarks/results/classroom/classroom.json")
 
 
+@table("worksheet-twins", "benchmarks/results/worksheet/period_ratios.json")
+def worksheet_twins() -> str:
+    d = read_json("benchmarks/results/worksheet/period_ratios.json")
+
+    def cell(r):
+        if isinstance(r, list):
+            return f"{r[0]:.2f}–{r[1]:.2f}" if r[0] != r[1] else f"{r[0]:.2f}"
+        return f"{r:.3f}"
+
+    lows = [min(r[i][0] if isinstance(r[i], list) else r[i] for r in (t["ratios"] for t in d["twins"]))
+            for i in range(len(d["widths_mm"]))]
+    highs = [max(r[i][1] if isinstance(r[i], list) else r[i] for r in (t["ratios"] for t in d["twins"]))
+             for i in range(len(d["widths_mm"]))]
+    rows = [[t["twin"], *[cell(r) for r in t["ratios"]]] for t in d["twins"]]
+    rows.append(["**all twins**", *[f"**{lo:.3f}–{hi:.3f}**" for lo, hi in zip(lows, highs)]])
+    return md(["twin", *[f"{w} mm pipe" for w in d["widths_mm"]]], rows)
+
+
 # -- the blocks in the documents ------------------------------------------------------------------
 
 def regenerate(text: str, where: str = "") -> tuple[str, list[str]]:

@@ -14,9 +14,10 @@ What to expect: the column overshoots its rest length (drawn dashed) by
 about half and swings back once in the first 0.6 s.  At l0 = 2 mm the
 10 and 14 mm pipes swing close to the rigid-column estimate; the 8 mm pipe,
 only four particles across, is held back by its walls and swings slower.
-The measured ratios, their round-off twins and another CPU's figures are in
-docs/validation.md, "Classroom worksheet": the first crossing moves by a
-sample or two between twins, so read them as a spread.  The rigid-column
+The measured ratios of every round-off twin (list orders, two CPUs, fast_math on
+and off) are in docs/validation.md, "Classroom worksheet": the first crossing
+moves by a sample or two between twins, so read the three ratios as a spread,
+not as the digits one run prints.  The rigid-column
 estimate itself hardly changes with the width: a wider pipe holds a
 shorter column at rest, but draws on a longer added length.
 

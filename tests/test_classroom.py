@@ -50,6 +50,7 @@ def test_u_tube_swings_at_the_rigid_column_period(u_tube):
     crossings = np.count_nonzero(np.sign(d[1:]) != np.sign(d[:-1]))
     assert crossings >= 2  # it swings back: a column that freezes (the sum gradient) crosses once
     T = crossing_period(s["t"], d)
+    print(f"\nU-tube period / rigid column: {T / scene.predictions['u_tube_period_s']:.4f} ({crossings} crossings)")
     assert abs(T / scene.predictions["u_tube_period_s"] - 1.0) < 0.08
 
 
@@ -72,6 +73,7 @@ def test_u_tube_swings_with_the_sum_gradient_once_its_weight_is_smooth(u_tube_sm
     d = s["level_difference"]
     assert np.count_nonzero(np.sign(d[1:]) != np.sign(d[:-1])) >= 2
     T = crossing_period(s["t"], d)
+    print(f"\nU-tube, smooth gradient weight, period / rigid column: {T / scene.predictions['u_tube_period_s']:.4f}")
     assert abs(T / scene.predictions["u_tube_period_s"] - 1.0) < 0.08
 
 
@@ -84,6 +86,7 @@ def test_u_tube_swing_decays_but_keeps_most_of_its_amplitude_over_a_period(u_tub
     scene, s = u_tube
     g = decay_rate(s["t"], s["level_difference"])
     T = scene.predictions["u_tube_period_s"]
+    print(f"\nU-tube decay rate: {g:.3f} 1/s")
     assert 0.0 < g and np.exp(-g * T) > 1 / 3
 
 
@@ -100,6 +103,7 @@ def test_slosh_surface_keeps_sloshing_at_the_first_linear_mode_period(scenes_dir
     d = s["level_left"] - s["level_right"]
     assert np.count_nonzero(np.sign(d[1:]) != np.sign(d[:-1])) >= 5
     T = crossing_period(s["t"], d)
+    print(f"\nslosh period / linear mode: {T / scene.predictions['slosh_period_s']:.4f}")
     assert abs(T / scene.predictions["slosh_period_s"] - 1.0) < 0.05
 
 
@@ -119,6 +123,8 @@ def test_communicating_vessels_settle_at_the_level_that_conserves_the_volume(ves
     scene, s = vessels
     late = s["t"] >= 0.9 * s["t"][-1]
     mean = 0.5 * (s["level_left"][late] + s["level_right"][late]).mean()
+    print(f"\nvessels: level {mean * 1e3:.2f} mm against {scene.predictions['final_level_m'] * 1e3:.2f} mm, "
+          f"legs within {np.abs(s['level_difference'][late]).max() * 1e3:.2f} mm")
     assert abs(mean - scene.predictions["final_level_m"]) < 2.5e-3
     assert abs(s["level_difference"][0]) > 0.025
     assert np.abs(s["level_difference"][late]).max() < 6e-3
@@ -139,6 +145,7 @@ def test_inclined_pipe_column_oscillates_near_the_tilted_rigid_column_period(sce
     P = scene.predictions
     assert s["column_length"].max() > 1.3 * P["column_length_eq_m"]  # it overshoots (measured 1.60 times)
     T = first_period(s["t"], s["column_length"], P["column_length_eq_m"])
+    print(f"\ninclined pipe: period / tilted rigid column {T / P['rigid_column_period_s']:.4f}")
     assert abs(T / P["rigid_column_period_s"] - 1.0) < 0.2
     np.testing.assert_allclose(s["column_height"], s["column_length"] * np.cos(np.radians(30.0)), rtol=1e-12)
 
@@ -170,5 +177,7 @@ def test_draining_tank_jet_and_level_follow_torricelli_with_a_reported_discharge
         q = quasi_steady_level(s["t"][late], s["t"][i0], s["level"][i0], c, width, outlet, g, yc)
         return float(np.sqrt(np.mean((q - s["level"][late]) ** 2)))
 
+    print(f"\ndraining tank: jet {jet:.3f} of Torricelli, C_d {cd:.3f}, level RMS {rms(cd) * 1e3:.2f} mm "
+          f"({rms(1.0) * 1e3:.2f} mm with C_d = 1)")
     assert rms(cd) < 1.5e-3
     assert rms(1.0) > 3 * rms(cd)

@@ -140,5 +140,5 @@ def test_the_run_times_benches_and_validation_tables_are_generated():
     their figures have one home under benchmarks/results/."""
     names = {b.split(": ")[1] for b in _generator().blocks()}
     want = {"run-times", "pipe-bench", "dam-bench", "peer-side-by-side", "pipe-convergence",
-            "hydrostatic-lattices", "still-tank", "classroom"}
+            "hydrostatic-lattices", "still-tank", "classroom", "worksheet-twins"}
     assert want <= names, f"not generated: {sorted(want - names)}"

@@ -19,9 +19,11 @@ def test_pipe_width_worksheet_prints_periods_near_the_rigid_column_estimate(tmp_
     assert len(rows) == 3, r.stdout
     for width, peak, rest, period, rigid, ratio in (tuple(map(float, row)) for row in rows):
         assert peak > 1.3 * rest  # the column overshoots its rest length (measured 1.46 to 1.58 times)
-        # measured 0.958 to 1.20 at l0 = 2 mm (the narrowest pipe, four particles across, is
-        # slowed by its walls), 0.96 to 1.29 over four round-off twins of each run
-        # (benchmarks/list_order_twins.py); the estimate is a rigid-column model, so a wide band
+        # the ratio is chaotic in round-off (docs/validation.md, "Classroom worksheet"): over the
+        # twins of list order, CPU and compilation (fast_math on and off) it spans 0.958 to 1.290
+        # (the narrowest pipe, four particles across, slowed by its walls); one pipe's twins
+        # alone spread by up to 0.16 (10 mm: 0.960-1.115), so the band is that range widened by
+        # 0.16 below and 0.11 above (a rigid-column estimate, not a fit)
         assert 0.8 < ratio < 1.4, (width, ratio)
     assert (tmp_path / "column_lengths.png").stat().st_size > 10_000
     # a second worksheet into the same folder keeps the first one's runs unless --force
