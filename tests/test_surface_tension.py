@@ -360,7 +360,8 @@ def test_laplace_pressure_error_falls_at_first_order_and_extrapolates_to_sigma_o
     (ratio 0.51-0.56), Richardson +0.43 to +3.06 % (fast-math off changed no digit shown).
     The extrapolation is the difference of two errors 45x and 23x larger, each moving with
     the twin, so its limit is the largest twin's 3.06 % with a margin of 1.5 %; the earlier
-    1.5 %, measured on the Xeon alone, failed on the EPYC (+2.41 %)."""
+    1.5 %, measured on the Xeon alone, failed on the EPYC (+2.41 %).  Re-measured on the EPYC
+    with the whole suite's switch, TMPS_FAST_MATH=0 and 1: 1.2558 and 1.1400 (+2.41 %) both."""
     sc10, s10 = run_droplet(tmp_path_factory, "laplace10", shape="circle", l0=5e-3 / 10, t_end=0.045, **PAPER)
     sc20, s20 = run_droplet(tmp_path_factory, "laplace20", shape="circle", l0=5e-3 / 20, t_end=0.045, **PAPER)
     p10, p20 = laplace_ratio(sc10, s10, 0.03), laplace_ratio(sc20, s20, 0.03)
@@ -378,7 +379,9 @@ def test_square_drop_relaxes_toward_a_circle(tmp_path_factory):
     never rose above its start, and the drop did not break up (perimeter above 90 % of 2 pi R's
     share).  Measured on eight round-off twins of the list order (benchmarks/list_order_twins.py,
     the grid shifted by k/8 cells): the fall 147-155 % of the ideal, the largest perimeter
-    0.988-0.994 of the start, the lowest 0.926 of the ideal.  The window ends at 0.06 s because
+    0.988-0.994 of the start, the lowest 0.926 of the ideal; on the AMD EPYC, fast-math on and
+    off alike (TMPS_FAST_MATH=1 and 0): 133 % (late perimeter 31.34 mm), so the twins of CPU
+    and compilation span 133-155 % and the 75 % limit keeps its margin.  The window ends at 0.06 s because
     the paper's model (this test's) heats up after that in some twins even at 100 times water's
     viscosity: to 0.15 s, two of the eight failed these checks (kinetic energy 0.2-3.0 times the
     rounding's peak by then), a sensitivity to round-off, not a property of the rounding."""
