@@ -294,6 +294,8 @@ def run_twin(out: Path, scheme: str, case: str, twin: str, force: bool, cores, l
            "--checkpoint-every", "0", "--quiet", "--force", "--out", str(run), "--scheme", scheme,
            "--set", f"fast_math={str(fast).lower()}", *args, *[x for s in sets for x in ("--set", s)]]
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    # each twin sets fast_math itself: the whole-suite switch would make the nofastmath twin a copy of shift0
+    env.pop("TMPS_FAST_MATH", None)
     rc = run_on_a_core(cmd, cores, env=env).returncode
     if rc not in (0, 1):
         print(f"scheme_targets: {case}/{twin} exited with {rc} (see {run})", file=sys.stderr)
