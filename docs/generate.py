@@ -53,6 +53,7 @@ HAND_WRITTEN = {
     "docs/performance.md, where the time goes": "stage timers of two runs whose manifests are not committed; "
     "re-measuring writes them (tmps run ..., manifest stage_seconds)",
     "docs/study.md, the example study.md": "an example of the tool's output, not a measured claim",
+    "docs/notebook/*.md": "the lab notebook is the record: figures as measured at the time, not current facts",
 }
 
 
