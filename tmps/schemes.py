@@ -88,9 +88,10 @@ CLASSIC = Scheme(
     "classic", "spp surface, sum gradient, re/r - 1 everywhere, csf tension (the earlier global default)",
     _CLASSIC, doc="""
     Conserves: momentum (the sum gradient's pair forces are equal and opposite); a still
-    tank stays still (u_max 2.6-4.2 mm/s over 5 s at 2 mm, pressure RMS 0.49-0.58 %).
-    Checked on: the still tank, the dam break (front 1.5 % after a 12 ms shift), the
-    draining tank (jet 0.85 of Torricelli), the droplet (Laplace +6.4 % at R = 30 l0).
+    tank stays still (docs/validation.md, "Hydrostatic tank", the still-tank table).
+    Checked on: the still tank, the dam break against Martin and Moyce, the draining tank
+    against Torricelli (docs/validation.md, each case's section), the droplet's Laplace
+    pressure (docs/method.md, "Choices and their reasons", st_model).
     Known to fail: slow flows freeze, since the sum gradient with the singular weight is a
     pair potential of strength p, a yield stress of about 0.1 p (the U-tube stops 5 mm off
     level at 2 and 1 mm; the slosh stops after 0.6 s); csf needs dt at 1/8 of the
@@ -101,10 +102,11 @@ SMOOTH = Scheme(
     "smooth", "classic with the smooth weight 1 - r^2/re^2 in every stage (the earlier slow-flow model)",
     {**_CLASSIC, "weight": "paper", "gradient_weight": "paper"}, doc="""
     Conserves: momentum, as classic.
-    Checked on: the U-tube (first period +2.1 %, mean period +4.9 %, damping 1.86 1/s at
-    1 mm), the slosh (period 0.399 s, +2.8 % over 3 s).
-    Known to fail: still water convects (u_max 18-20 mm/s over 5 s); the slosh's amplitude
-    decays at 1.0 1/s, twenty times water's own damping in that tank.""")
+    Checked on: the U-tube and the slosh: both swing at their textbook periods
+    (docs/validation.md, "Classroom experiments").
+    Known to fail: still water convects; the slosh's amplitude decays about twenty times
+    faster than water's own damping in that tank (docs/method.md, "Schemes: the physical
+    model by name").""")
 
 PAPER2004 = Scheme(
     "paper2004", "Tanaka, Mukai and Taruya (2004): p = 0 surface, p_hat = min gradient, chord tension",
@@ -143,13 +145,13 @@ REGULARISED = Scheme(
     Checked on: the scheme targets table (benchmarks/results/scheme/targets_*.md, made by
     benchmarks/scheme_targets.py): the still tank, the U-tube, the slosh, the pipe, the drop,
     the dam break, the draining tank and the vessels.
-    Known to fail (that table and the test suite run on it): the slosh decays at about
-    0.9 1/s and swings 4 % fast; the U-tube damps at about 1.5 1/s; the vessels settle 0.8 mm
-    above the level that conserves the volume; the still tank's start-up peaks at about
-    4 mm/s and its water ends 0.1 % higher in potential energy than the lattice it started
-    from; the Neumann walls let 13 particles through the far corner of the dam break at
+    Known to fail (targets_regularised.md and the test suite run on it, where each figure
+    is): the slosh decays too fast and swings fast; the U-tube damps harder than soft; the
+    vessels settle above the level that conserves the volume; the still tank's start-up
+    stirs it and leaves its water higher in potential energy than the lattice it started
+    from; the Neumann walls let particles through the far corner of the dam break at
     l0 = 4 mm; the elliptic drop of water (R = 10 l0) gains amplitude; at the paper's
-    spacing the pipe throws 5 particles out of its top by 0.4 s.  So it is not the default.""")
+    spacing the pipe throws particles out of its top.  So it is not the default.""")
 
 SOFT = Scheme(
     "soft", "regularised with the bounded Wendland pair factor in the gradient (the slow-flow model)",
@@ -164,14 +166,13 @@ SOFT = Scheme(
     0.36 1/s with the bounded pair factor alone; the classic weight's stiffer lattice decays
     at 1.6 1/s (benchmarks/results/scheme/FINDINGS_candidates.md, third pass).
     Conserves: momentum, as regularised.
-    Checked on: the U-tube at 1 mm (5 crossings in 1.5 s, period -1.6 %, decay 0.56 1/s,
-    every scheme target met) and the slosh (16 crossings in 3 s, decay
-    0.36 1/s, period -2.8 %): targets_soft.md.
-    Known to fail: the still tank convects (8 mm/s by 5 s, growing from 1.5 s); with a
-    regulariser cap of 30 Pa in place of 20 the still tank holds (4.1 mm/s) but the draining
-    tank collapses (0.21 s), the vessels settle 2.8 mm off and the pipe's column pressure
-    noise is 30 Pa.  So it is the model of the slow-flow scenes (u_tube, slosh), not the
-    default.""")
+    Checked on: the U-tube at 1 mm (every scheme target met) and the slosh
+    (benchmarks/results/scheme/targets_soft.md; docs/validation.md, "Classroom experiments").
+    Known to fail: the still tank convects, slowly and growing after the first second and a
+    half; with a regulariser cap of 30 Pa in place of 20 the still tank holds but the
+    draining tank collapses, the vessels settle off level and the pipe's column pressure is
+    noisy (benchmarks/results/scheme/FINDINGS_candidates.md).  So it is the model of the
+    slow-flow scenes (u_tube, slosh), not the default.""")
 
 # the default: the classic bundle, until a candidate (``regularised`` is the best so far) is at least as good as
 # each scene's earlier model on every row of the scheme targets table (benchmarks/results/scheme/)
