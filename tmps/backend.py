@@ -24,7 +24,9 @@ refuses different ones.
                (``benchmarks/scheme_targets.py`` runs both).  ``TMPS_FAST_MATH=0``
                (or ``1``) in the environment overrides the argument for every
                ``init`` of the process and of the runs it starts: the switch that
-               runs the whole test suite as that twin (README, "Tests").
+               runs the whole test suite as that twin (README, "Tests"); a run's
+               ``manifest.json`` "backend" records what was compiled, its "params"
+               what was asked.
 """
 
 from __future__ import annotations
