@@ -1,6 +1,7 @@
 """The documentation holds together: every relative link in README.md and docs/ resolves to a
 file (and an ``#anchor`` to a heading of it), the README stays a short reference whose first
-bash block is the two commands ``.ci/run`` runs, no text points outside the repository, and every
+bash block is the two commands ``.ci/run`` runs, no text points outside the repository (nor at the
+tracker's issue numbers), and every
 table generated from a result file (``docs/generate.py``) is what its result file gives today.
 
 Fast: reads files only, runs no simulation.
@@ -18,8 +19,9 @@ ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 DOCS = sorted([README, *(ROOT / "docs").rglob("*.md")])
 README_MAX_LINES = 400
-# names of files outside this repository that texts used to cite
-OUTSIDE = ("NOTES.md", "TAICHI.md", "../shared")
+# names of files outside this repository that texts used to cite, and the tracker's labels
+OUTSIDE = ("NOTES.md", "TAICHI.md", "../shared", "pass of issue", "the issue's")
+TRACKER = re.compile(r"\bissue \d+", re.I)
 
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")
 FENCE = re.compile(r"^(```|~~~)")
@@ -98,9 +100,9 @@ def test_readme_first_bash_block_is_the_install_and_test_commands():
 
 
 def _texts():
-    for top in ("tmps", "scenes", "examples", "docs"):
+    for top in ("tmps", "scenes", "examples", "docs", "benchmarks", "tests"):
         for path in sorted((ROOT / top).rglob("*")):
-            if path.is_file() and path.suffix in (".py", ".md", ".txt", ".toml", ".cfg"):
+            if path.is_file() and path.suffix in (".py", ".md", ".txt", ".toml", ".cfg") and path != Path(__file__):
                 yield path
     yield README
 
@@ -112,6 +114,7 @@ def test_no_text_points_outside_the_repository():
         for name in OUTSIDE:
             if name in text:
                 found.append(f"{path.relative_to(ROOT)}: {name}")
+        found += [f"{path.relative_to(ROOT)}: {m}" for m in sorted(set(TRACKER.findall(text)))]
     assert not found, "texts cite files outside the repository: " + ", ".join(found)
 
 
