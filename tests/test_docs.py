@@ -1,8 +1,8 @@
 """The documentation holds together: every relative link in README.md and docs/ resolves to a
 file (and an ``#anchor`` to a heading of it), the README stays a short reference whose first
 bash block is the two commands ``.ci/run`` runs, no text points outside the repository (nor at the
-tracker's issue numbers), and every
-table generated from a result file (``docs/generate.py``) is what its result file gives today.
+tracker's issue numbers), and every table generated from a result file (``docs/generate.py``) is
+what its result file gives today.
 
 Fast: reads files only, runs no simulation.
 """
