@@ -44,7 +44,7 @@ def test_u_tube_swings_at_the_rigid_column_period(u_tube):
     """T = 2 pi sqrt(L / 2g).  Measured at the ci preset (l0 = 2 mm, w = 16 mm, 0.8 s, the
     scene's soft scheme): 0.980 times it (the smooth scheme: 0.999; the paper's model: 1.016);
     the limit 8 % leaves room for what the rigid column leaves out (the corners, the entry of
-    the bottom section)."""
+    the bottom section).  Round-off twins on the AMD EPYC, fast-math on / off: 0.9795 / 0.9796."""
     scene, s = u_tube
     d = s["level_difference"]
     crossings = np.count_nonzero(np.sign(d[1:]) != np.sign(d[:-1]))
@@ -68,7 +68,8 @@ def test_u_tube_swings_with_the_sum_gradient_once_its_weight_is_smooth(u_tube_sm
     """With re/r - 1 in the sum gradient the column stops after half a swing, 5 mm off level,
     at l0 = 2 and 1 mm alike (benchmarks/results/free_surface/FINDINGS_slow_flows.md); with
     the smooth weight it swings back: measured 1.032 times the rigid-column period at the ci
-    preset (1.037 at l0 = 1 mm).  Same 8 % limit as the paper's model above."""
+    preset (1.037 at l0 = 1 mm; on the AMD EPYC 1.0282 / 1.0254 with fast-math on / off).  Same
+    8 % limit as the paper's model above."""
     scene, s = u_tube_smooth_gradient
     d = s["level_difference"]
     assert np.count_nonzero(np.sign(d[1:]) != np.sign(d[:-1])) >= 2
@@ -82,7 +83,7 @@ def test_u_tube_swing_decays_but_keeps_most_of_its_amplitude_over_a_period(u_tub
     """Measured decay rate 0.67 1/s at the ci preset (the smooth scheme: 1.85; the paper's
     model: 1.87; the Stokes-layer estimate is 0.15 1/s: the particle model damps harder); within one period
     (0.57 s) the amplitude falls by less than 2/3, so the test fails for an over-damped or a
-    growing swing."""
+    growing swing.  Twins on the AMD EPYC, fast-math on / off: 0.668 / 0.668 1/s."""
     scene, s = u_tube
     g = decay_rate(s["t"], s["level_difference"])
     T = scene.predictions["u_tube_period_s"]
@@ -97,7 +98,8 @@ def test_slosh_surface_keeps_sloshing_at_the_first_linear_mode_period(scenes_dir
     against 0.3882 s (-3.1 %; the smooth scheme: 0.3870 s, -0.3 %, decaying three times as fast).  With re/r - 1 in the sum gradient the tilt freezes after 0.6 s (4 crossings,
     then 0.2-0.8 mm off level; mean period -14 %), which fails both asserts.  Limit 5 %:
     the U-tube's rigid-column period is met within 2 % at this spacing; the rest is room
-    for the level probes' reading of a surface only about 1.5 rows high."""
+    for the level probes' reading of a surface only about 1.5 rows high.  Twins on the AMD EPYC,
+    fast-math on / off: 0.9691 / 0.9691 of the linear mode."""
     scene = load_scene(scenes_dir / "slosh.py")
     s = run_series(scene, every=1e-3)
     d = s["level_left"] - s["level_right"]
@@ -119,7 +121,8 @@ def test_communicating_vessels_settle_at_the_level_that_conserves_the_volume(ves
     mean level 53.5 mm against the predicted 53.9 mm, legs within 1.9 mm of each other
     (the paper's model: 54.9 mm, 3 mm).  Limits:
     2.5 mm on the level (about 1.5 row pitches: the level is read to one row, and the swing
-    has not fully died out) and 6 mm between the legs (a fifth of the initial difference)."""
+    has not fully died out) and 6 mm between the legs (a fifth of the initial difference).
+    Twins on the AMD EPYC, fast-math on / off: 53.62 / 53.54 mm, legs within 1.95 / 1.66 mm."""
     scene, s = vessels
     late = s["t"] >= 0.9 * s["t"][-1]
     mean = 0.5 * (s["level_left"][late] + s["level_right"][late]).mean()
@@ -135,7 +138,8 @@ def test_inclined_pipe_column_oscillates_near_the_tilted_rigid_column_period(sce
     """The paper's case with the pipe leaning 30 degrees (preset inclined_ci, l0 = 2 mm, 0.8 s).
     The estimate T = 2 pi sqrt((L + l_a) / (g (cos(tilt) + w / A_r))) is a rigid-column model
     with the vertical pipe's added length: measured 0.911 of it (the vertical pipe at this
-    spacing: 1.11); the limit 20 % is that model's reach, not a fit.  The column's rest
+    spacing: 1.11; twins on the AMD EPYC, fast-math on / off: 0.885 / 0.904); the limit 20 % is
+    that model's reach, not a fit.  The column's rest
     height follows the tank level: (level - pipe_bottom) / cos(tilt) along the axis."""
     sys.path.insert(0, str(ROOT / "examples"))
     from pipe_width_worksheet import first_period
@@ -158,7 +162,8 @@ def test_draining_tank_jet_and_level_follow_torricelli_with_a_reported_discharge
     channel); the level within 0.44 mm RMS of the quasi-steady solution with that C_d, and
     7.6 mm with C_d = 1.  Limits: a jet between 0.7 and 1.0 of Torricelli's speed, C_d between
     0.5 and 0.9, the level within 1.5 mm (three quarters of a spacing) and C_d = 1 at least
-    three times worse."""
+    three times worse.  Twins on the AMD EPYC, fast-math on / off: jet 0.844, C_d 0.652, level
+    0.45 mm both."""
     from draining_tank import discharge_coefficient, quasi_steady_level
 
     scene = load_scene(scenes_dir / "draining_tank.py", preset="ci")
