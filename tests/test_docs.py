@@ -20,7 +20,7 @@ README = ROOT / "README.md"
 DOCS = sorted([README, *(ROOT / "docs").rglob("*.md")])
 README_MAX_LINES = 400
 # names of files outside this repository that texts used to cite, and the tracker's labels
-OUTSIDE = ("NOTES.md", "TAICHI.md", "../shared", "pass of issue", "the issue's")
+OUTSIDE = ("NOTES.md", "TAICHI.md", "../shared", '/ "shared"', "pass of issue", "the issue's")
 TRACKER = re.compile(r"\bissue \d+", re.I)
 
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")

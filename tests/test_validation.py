@@ -10,7 +10,12 @@ from tmps import validation as v
 
 A = 0.05715  # m, stated column width
 G = 9.81  # m/s^2
-SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "validation"
+# sha256 of each packaged csv, taken when the copies were checked byte for byte against the
+# digitised originals they came from (2026-12-22): the data are pinned inside the repository
+DIGESTS = {
+    "martin_moyce_1952_n2_2_column_height.csv": "ae234cf1f3dc380650a2bbb55918d4510ddc32aa3f488836b961b41b4149473b",
+    "martin_moyce_1952_n2_2_surge_front.csv": "65a9ce3d1875a0d886143a75c5b0de3845208f6d2900b79e5e26b619598fca58",
+}
 
 
 def _exp_dimensional():
@@ -82,15 +87,14 @@ def test_pyproject_ships_the_data_files_as_package_data():
     assert "data/*.csv" in conf["tool"]["setuptools"]["package-data"]["tmps"]
 
 
-# An extra check where the shared folder exists beside the checkout (a developer's
-# machine; not a clean CI checkout).  The data are tested above in every case; this
-# only keeps the two copies in step, and its absence shows as a skip with this
-# reason in ``pytest -rs``, one per file, rather than passing silently.
 @pytest.mark.parametrize("name", sorted(DATA_FILES))
-def test_packaged_csv_files_are_byte_copies_of_shared_validation(name):
-    if not SHARED.is_dir():
-        pytest.skip(f"no {SHARED} beside this checkout: only the packaged copy was checked")
-    assert resources.files("tmps").joinpath("data", name).read_bytes() == (SHARED / name).read_bytes()
+def test_packaged_csv_files_are_the_pinned_digitised_data(name):
+    """A byte changed in a packaged csv changes every validation figure; its digest is pinned here."""
+    import hashlib
+
+    assert set(DIGESTS) == set(DATA_FILES)
+    data = resources.files("tmps").joinpath("data", name).read_bytes()
+    assert hashlib.sha256(data).hexdigest() == DIGESTS[name], f"tmps/data/{name} differs from the pinned copy"
 
 
 def test_nondimensionalisation_uses_stated_scales():
