@@ -294,6 +294,8 @@ def run_twin(out: Path, scheme: str, case: str, twin: str, force: bool, cores, l
            "--checkpoint-every", "0", "--quiet", "--force", "--out", str(run), "--scheme", scheme,
            "--set", f"fast_math={str(fast).lower()}", *args, *[x for s in sets for x in ("--set", s)]]
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    # each twin sets fast_math itself: the whole-suite switch would make the nofastmath twin a copy of shift0
+    env.pop("TMPS_FAST_MATH", None)
     rc = run_on_a_core(cmd, cores, env=env).returncode
     if rc not in (0, 1):
         print(f"scheme_targets: {case}/{twin} exited with {rc} (see {run})", file=sys.stderr)
@@ -354,7 +356,7 @@ def table(out: Path, scheme: str, described: str = "") -> tuple[str, dict, bool]
                 ok &= change < 1.5
                 conv.append(f"| pipe 1.0 -> 0.69 mm | {name} change | {change:.2f} % (twin means) | < 1.5 % | "
                             f"{'yes' if change < 1.5 else '**no**'} | {len(a)}+{len(b)} |")
-    head = (f"# Targets of the scheme issue: `{described or scheme}`\n\n"
+    head = (f"# Targets of the named schemes: `{described or scheme}`\n\n"
             "`python benchmarks/scheme_targets.py OUT --scheme " + (described or scheme) + "`; each figure's range over the "
             "twins run (shift0, shift0.5, shift0.25: list orders; nofastmath: fast-math off).\n\n"
             "| case | figure | over the twins | target | met on every twin | twins |\n|---|---|---|---|---|---|\n")

@@ -1,12 +1,15 @@
 """The documentation holds together: every relative link in README.md and docs/ resolves to a
 file (and an ``#anchor`` to a heading of it), the README stays a short reference whose first
-bash block is the two commands ``.ci/run`` runs, and no text points outside the repository.
+bash block is the two commands ``.ci/run`` runs, no text points outside the repository (nor at the
+tracker's issue numbers), and every table generated from a result file (``docs/generate.py``) is
+what its result file gives today.
 
 Fast: reads files only, runs no simulation.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import re
 from pathlib import Path
 
@@ -16,8 +19,9 @@ ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 DOCS = sorted([README, *(ROOT / "docs").rglob("*.md")])
 README_MAX_LINES = 400
-# names of files outside this repository that texts used to cite
-OUTSIDE = ("NOTES.md", "TAICHI.md", "../shared")
+# names of files outside this repository that texts used to cite, and the tracker's labels
+OUTSIDE = ("NOTES.md", "TAICHI.md", "../shared", '/ "shared"', "pass of issue", "the issue's")
+TRACKER = re.compile(r"\bissue \d+", re.I)
 
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")
 FENCE = re.compile(r"^(```|~~~)")
@@ -96,9 +100,9 @@ def test_readme_first_bash_block_is_the_install_and_test_commands():
 
 
 def _texts():
-    for top in ("tmps", "scenes", "examples", "docs"):
+    for top in ("tmps", "scenes", "examples", "docs", "benchmarks", "tests"):
         for path in sorted((ROOT / top).rglob("*")):
-            if path.is_file() and path.suffix in (".py", ".md", ".txt", ".toml", ".cfg"):
+            if path.is_file() and path.suffix in (".py", ".md", ".txt", ".toml", ".cfg") and path != Path(__file__):
                 yield path
     yield README
 
@@ -110,6 +114,7 @@ def test_no_text_points_outside_the_repository():
         for name in OUTSIDE:
             if name in text:
                 found.append(f"{path.relative_to(ROOT)}: {name}")
+        found += [f"{path.relative_to(ROOT)}: {m}" for m in sorted(set(TRACKER.findall(text)))]
     assert not found, "texts cite files outside the repository: " + ", ".join(found)
 
 
@@ -117,3 +122,26 @@ def test_slug_follows_githubs_rule():
     assert slug("The paper's case (`scenes/pipe_in_tank.py`)") == "the-papers-case-scenespipe_in_tankpy"
     assert slug("Schemes: the physical model by name") == "schemes-the-physical-model-by-name"
     assert slug("The pipe at l0 = 2 mm (`tmps bench`)") == "the-pipe-at-l0--2-mm-tmps-bench"
+
+
+def _generator():
+    spec = importlib.util.spec_from_file_location("docs_generate", ROOT / "docs" / "generate.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_every_generated_table_is_what_its_result_file_gives():
+    """A figure lives in one result file; a table quoting it is regenerated in memory and must equal
+    the committed text (after changing a result file: ``python docs/generate.py``)."""
+    stale = _generator().check()
+    assert not stale, "stale generated table(s), run python docs/generate.py: " + ", ".join(stale)
+
+
+def test_the_run_times_benches_and_validation_tables_are_generated():
+    """The run times, the pipe and dam-break benches and validation's main tables are generated, so
+    their figures have one home under benchmarks/results/."""
+    names = {b.split(": ")[1] for b in _generator().blocks()}
+    want = {"run-times", "pipe-bench", "dam-bench", "peer-side-by-side", "pipe-convergence",
+            "hydrostatic-lattices", "still-tank", "classroom", "worksheet-twins"}
+    assert want <= names, f"not generated: {sorted(want - names)}"

@@ -297,7 +297,7 @@ def test_drop_of_water_holds_together_and_stays_still_for_half_a_second(tmp_path
     """The droplet scene's defaults (csf, nu = 1e-6, spp, dt an eighth of the capillary limit), a
     circle at R = 10 l0 (l0 = 0.5 mm) for 0.5 s: no particle beyond R + 3 l0 from the centroid
     (measured: the outermost stays at 1.000 R), kinetic energy below 1 % of sigma 2 pi R (the
-    issue's target; measured max 0.06 %), and the interior pressure (mean over 0.25-0.5 s)
+    study's target; measured max 0.06 %), and the interior pressure (mean over 0.25-0.5 s)
     within 20 % of sigma / R: measured +14.8 %, an error that falls with R (+7.2 % at R = 20 l0,
     +6.4 % at 30 l0; FINDINGS_csf_drop.md), so 1.35x.  The paper's chord model throws every particle
     by 0.5 s here."""
@@ -360,7 +360,8 @@ def test_laplace_pressure_error_falls_at_first_order_and_extrapolates_to_sigma_o
     (ratio 0.51-0.56), Richardson +0.43 to +3.06 % (fast-math off changed no digit shown).
     The extrapolation is the difference of two errors 45x and 23x larger, each moving with
     the twin, so its limit is the largest twin's 3.06 % with a margin of 1.5 %; the earlier
-    1.5 %, measured on the Xeon alone, failed on the EPYC (+2.41 %)."""
+    1.5 %, measured on the Xeon alone, failed on the EPYC (+2.41 %).  Re-measured on the EPYC
+    with the whole suite's switch, TMPS_FAST_MATH=0 and 1: 1.2558 and 1.1400 (+2.41 %) both."""
     sc10, s10 = run_droplet(tmp_path_factory, "laplace10", shape="circle", l0=5e-3 / 10, t_end=0.045, **PAPER)
     sc20, s20 = run_droplet(tmp_path_factory, "laplace20", shape="circle", l0=5e-3 / 20, t_end=0.045, **PAPER)
     p10, p20 = laplace_ratio(sc10, s10, 0.03), laplace_ratio(sc20, s20, 0.03)
@@ -378,7 +379,9 @@ def test_square_drop_relaxes_toward_a_circle(tmp_path_factory):
     never rose above its start, and the drop did not break up (perimeter above 90 % of 2 pi R's
     share).  Measured on eight round-off twins of the list order (benchmarks/list_order_twins.py,
     the grid shifted by k/8 cells): the fall 147-155 % of the ideal, the largest perimeter
-    0.988-0.994 of the start, the lowest 0.926 of the ideal.  The window ends at 0.06 s because
+    0.988-0.994 of the start, the lowest 0.926 of the ideal; on the AMD EPYC, fast-math on and
+    off alike (TMPS_FAST_MATH=1 and 0): 133 % (late perimeter 31.34 mm), so the twins of CPU
+    and compilation span 133-155 % and the 75 % limit keeps its margin.  The window ends at 0.06 s because
     the paper's model (this test's) heats up after that in some twins even at 100 times water's
     viscosity: to 0.15 s, two of the eight failed these checks (kinetic energy 0.2-3.0 times the
     rounding's peak by then), a sensitivity to round-off, not a property of the rounding."""
@@ -398,7 +401,7 @@ def test_elliptic_drop_oscillates_in_the_n2_mode_at_the_capillary_frequency(tmp_
     """Aspect b/a = 1.15 (deformation 0.14), R = 30 l0, nu = 5e-5: a damped cosine
     fitted to (<x^2> - <y^2>) / (<x^2> + <y^2>) over 0.16 s (1.5 periods) gives
     omega_0^2 = omega_d^2 + gamma^2 within 8 % of 6 sigma / (rho R^3) (measured +3.95 %;
-    2x for platform spread and the fit; the issue asked for 15 %)."""
+    2x for platform spread and the fit; the study's target was 15 %)."""
     scene, s = run_droplet(tmp_path_factory, "ellipse30", shape="ellipse", aspect=1.15, l0=5e-3 / 30,
                            t_end=0.16, series_every=2.0e-3, **{**PAPER, "nu": 5e-5})
     t, D = s["t"], s["deformation"]
