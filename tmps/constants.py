@@ -45,6 +45,7 @@ class Constants:
     n0_grad: float  # n0 at r_grad: normalises the velocity divergence
     n0_grad_force: float  # n0 at r_grad with the gradient's own weight: normalises the pressure gradient (eq. 4)
     stiff_share: float  # sum gradient: n0_grad_force / n0(classic, r_grad), normalises the classic pair factor
+    fc_core: float  # 1/m^2, classic pair factor (r_grad/r_c - 1)/r_c^2 at the core radius r_c (0: no core)
     n0_lap: float  # n0 at r_lap: the full weight sum that space potential particles complete
     c_lap: float  # 1/m^2, 2d/(lambda n0) at r_lap: pressure Laplacian coefficient (eq. 5)
     c_visc: float  # 1/s, nu 2d/(lambda n0) at r_visc: viscosity coefficient (eq. 5 applied to u)
@@ -75,6 +76,8 @@ class Constants:
             n0_pnd=pnd.n0, n0_grad=grad.n0, n0_lap=lap.n0,
             n0_grad_force=n0_grad_force,
             stiff_share=n0_grad_force / lattice_constants(r.lattice, l0, r.re_grad, "classic").n0,
+            fc_core=((r.re_grad / pe.gradient_core - 1.0) / (pe.gradient_core * l0) ** 2
+                     if pe.gradient_core > 0.0 else 0.0),
             c_lap=2 * DIM / (lap.lam * lap.n0),
             c_visc=scene.physics.nu * 2 * DIM / (visc.lam * visc.n0),
             c_div=DIM / grad.n0,

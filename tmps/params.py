@@ -127,6 +127,9 @@ COMMON: dict[str, Param] = {
                                 (0.0, 1.0)),
     "stiffness_cap": Param(0.0, "Pa", "gradient_stiffness: the classic weight carries s = min(beta p, cap) of the "
                            "pressure and the gradient weight p - s (0 = no cap: s = beta p)", (0.0, 1.0e6)),
+    "gradient_core": Param(0.0, "l0", "gradient = sum: core radius r_c of a singular repulsion added to the gradient "
+                           "weight's pair factor for pairs closer than r_c, f + (n0/n0_c) [f_c(r) - f_c(r_c)]_+ with f_c "
+                           "the classic weight's (kernels/correction.py; 0 = off)", (0.0, 1.0)),
     "re_pnd": Param(2.1, "l0", "radius of number density and source term", (1.0, 6.0)),
     "re_grad": Param(4.0, "l0", "radius of the pressure gradient", (1.0, 6.0)),
     "re_lap": Param(4.0, "l0", "radius of the Laplacian in the pressure Poisson equation", (1.0, 6.0)),
@@ -403,13 +406,15 @@ class PressureEquation:
     wall_normal: str = "fluid"  # neumann walls: fluid (one normal per fluid particle) or wall (each wall's own)
     gradient_stiffness: float = 0.0  # sum gradient: share of the classic weight's pair factor
     stiffness_cap: float = 0.0  # Pa, cap of that share's pressure; 0 = none
+    gradient_core: float = 0.0  # l0, sum gradient: radius of the singular core repulsion; 0 = off
 
     FROM = {"source": "source", "mixed_gamma": "mixed_gamma", "relax": "relax",
             "compressibility": "compressibility", "clamp_negative": "clamp_negative",
             "free_surface": "free_surface", "gradient": "gradient", "wall_pressure": "wall_pressure",
             "gradient_dummies": "gradient_dummies", "gradient_lambda_min": "gradient_lambda_min",
             "gradient_centre": "gradient_centre", "gradient_lambda_sum": "gradient_lambda_sum",
-            "gradient_stiffness": "gradient_stiffness", "stiffness_cap": "stiffness_cap", "wall_normal": "wall_normal"}
+            "gradient_stiffness": "gradient_stiffness", "stiffness_cap": "stiffness_cap", "wall_normal": "wall_normal",
+            "gradient_core": "gradient_core"}
 
 
 @dataclass(frozen=True)
@@ -535,7 +540,7 @@ GROUPS = {"radii": Radii, "surface": SurfaceRule, "pressure": PressureEquation, 
 
 # common parameters added after some callers built their flat mappings: their defaults fill a mapping
 # that lacks them
-NEWER_COMMON = ("wall_normal", "gradient_stiffness", "stiffness_cap", "gradient_dummies", "gradient_lambda_min", "gradient_centre", "gradient_lambda_sum", "shifting", "shift_radius", "shift_r", "shift_n",
+NEWER_COMMON = ("wall_normal", "gradient_stiffness", "stiffness_cap", "gradient_core", "gradient_dummies", "gradient_lambda_min", "gradient_centre", "gradient_lambda_sum", "shifting", "shift_radius", "shift_r", "shift_n",
                 "shift_cap", "shift_surface", "shift_tangential", "shift_velocity")
 
 

@@ -197,7 +197,8 @@ class Solver:
             correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, c.r_grad, self.wk_grad,
                                          self.gradient, c.gradient_coefficient(dt), s.dvel, cached, ps.pair_f,
                                          pe.gradient_stiffness > 0.0, pe.gradient_stiffness,
-                                         pe.stiffness_cap if pe.stiffness_cap > 0.0 else 1.0e300, c.stiff_share)
+                                         pe.stiffness_cap if pe.stiffness_cap > 0.0 else 1.0e300, c.stiff_share,
+                                         pe.gradient_core > 0.0, c.fc_core)
         correction.apply_velocity_change(s.pos, s.vel, s.kind, s.dvel, dt)
 
     def shift_particles(self) -> None:

@@ -85,6 +85,21 @@ shift).  Without a cap, s = beta p blends the two weights.  Measured on the stil
 (2 mm, 5 s, the smooth weight, Neumann walls): u_max 17.6 mm/s without, 1.3-1.9 mm/s with
 beta = 1 and a cap of 10-40 Pa, 13 mm/s at 5 Pa (benchmarks/results/scheme/).
 
+Singular core (``gradient_core`` r_c > 0, in l0, with ``sum``): the pair factor f of the gradient's
+weight gets, for pairs closer than r_c,
+
+    f  ->  f + (n0 / n0_c) [f_c(r) - f_c(r_c)]_+ ,   f_c(r) = (re / r - 1) / r^2
+
+the classic weight's pair factor (Koshizuka and Oka 1996) above its value at r_c, on the
+gradient weight's normalisation (n0 / n0_c, as the stiffness share).  Why: the Wendland weight's
+pair force x f = r (1 - q)^3 / re^2 is largest at q = 1/4, r = l0 at re = 4 l0, and falls to 0 as
+r -> 0, so two particles driven together (the draining tank's outlet slot) are repelled ever less
+and collapse onto each other (n*/n0 > 3 at 0.21 s); the core restores a repulsion that grows
+without bound as r -> 0 (re / r^3), as the singular weights have, while pairs at r >= r_c (the
+lattice's l0 and the 0.87 l0 of one row slipping over the next at r_c < 0.87 l0) see the bounded
+factor alone.  The core term is continuous at r_c (zero there), is multiplied by the same
+P_ij = p_i + p_j, and keeps every pair force antisymmetric.
+
 All forms take w_ij / r_ij^2 from ``weight.w_over_r2`` (one division).
 Then for fluid particles u' = -(dt / rho) <grad p>_i, u = u* + u', x = x* + dt u'.
 """
@@ -116,7 +131,7 @@ def pair_factor(r2, re, wk: ti.template(), cached: ti.template(), pair_f, k):
 def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(), start: ti.template(),
                       nbr: ti.template(), re: float, wk: ti.template(), form: ti.template(), c_grad: float,
                       dvel: ti.template(), cached: ti.template(), pair_f: ti.template(), stiff: ti.template(),
-                      beta: float, cap: float, stiff_share: float):
+                      beta: float, cap: float, stiff_share: float, core: ti.template(), fc_core: float):
     """dvel_i = -c_grad sum_j P_ij x_ij w_ij / r_ij^2;  c_grad = (dt/rho) d/n0;
     form = GRADIENTS[name] (module docstring).  With ``cached`` w_ij / r_ij^2 is the pair cache's
     pair_f[k] (``pressure.divergence_and_matrix``, same list, positions, radius and weight)."""
@@ -149,6 +164,10 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
                     if r2 > 0.0:
                         p_j = p[i] if kind[j] == DUMMY else p[j]  # a dummy mirrors p_i
                         f = pair_factor(r2, re, wk, cached, pair_f, k)
+                        if ti.static(core):
+                            # the singular core (module docstring): the classic pair factor above its value
+                            # at r_c, fc_core, zero for r >= r_c, on the gradient weight's normalisation
+                            f += stiff_share * ti.max(w_over_r2(r2, re, 1) - fc_core, 0.0)
                         if ti.static(stiff):
                             # s = min(beta p, cap) of the pressure on the classic weight, p - s on the
                             # gradient weight (module docstring, stiffness)
