@@ -166,8 +166,10 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
                         f = pair_factor(r2, re, wk, cached, pair_f, k)
                         if ti.static(core):
                             # the singular core (module docstring): the classic pair factor above its value
-                            # at r_c, fc_core, zero for r >= r_c, on the gradient weight's normalisation
-                            f += stiff_share * ti.max(w_over_r2(r2, re, 1) - fc_core, 0.0)
+                            # at r_c, fc_core, zero for r >= r_c, on the gradient weight's normalisation;
+                            # fluid pairs only
+                            if kind[j] == FLUID:
+                                f += stiff_share * ti.max(w_over_r2(r2, re, 1) - fc_core, 0.0)
                         if ti.static(stiff):
                             # s = min(beta p, cap) of the pressure on the classic weight, p - s on the
                             # gradient weight (module docstring, stiffness)
