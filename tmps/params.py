@@ -127,6 +127,10 @@ COMMON: dict[str, Param] = {
                                 (0.0, 1.0)),
     "stiffness_cap": Param(0.0, "Pa", "gradient_stiffness: the classic weight carries s = min(beta p, cap) of the "
                            "pressure and the gradient weight p - s (0 = no cap: s = beta p)", (0.0, 1.0e6)),
+    "stiffness_walls": Param("none", "", "gradient_stiffness between fluid and wall particles: none = fluid pairs only; "
+                             "all = wall pairs too (a wall's share min(beta p_j, cap) of its own pressure, a dummy's "
+                             "that of p_i); normal = wall pairs, the share's pair force along the wall particle's own "
+                             "normal (needs wall_normal = wall; a dummy's whole, as all)", choices=("none", "all", "normal")),
     "gradient_core": Param(0.0, "l0", "gradient = sum: core radius r_c of a singular repulsion added to the gradient "
                            "weight's pair factor for pairs closer than r_c, f + (n0/n0_c) [f_c(r) - f_c(r_c)]_+ with f_c "
                            "the classic weight's (kernels/correction.py; 0 = off)", (0.0, 1.0)),
@@ -406,6 +410,7 @@ class PressureEquation:
     wall_normal: str = "fluid"  # neumann walls: fluid (one normal per fluid particle) or wall (each wall's own)
     gradient_stiffness: float = 0.0  # sum gradient: share of the classic weight's pair factor
     stiffness_cap: float = 0.0  # Pa, cap of that share's pressure; 0 = none
+    stiffness_walls: str = "none"  # sum gradient: the stiffness share on fluid-wall pairs: none, all or normal
     gradient_core: float = 0.0  # l0, sum gradient: radius of the singular core repulsion; 0 = off
 
     FROM = {"source": "source", "mixed_gamma": "mixed_gamma", "relax": "relax",
@@ -414,7 +419,7 @@ class PressureEquation:
             "gradient_dummies": "gradient_dummies", "gradient_lambda_min": "gradient_lambda_min",
             "gradient_centre": "gradient_centre", "gradient_lambda_sum": "gradient_lambda_sum",
             "gradient_stiffness": "gradient_stiffness", "stiffness_cap": "stiffness_cap", "wall_normal": "wall_normal",
-            "gradient_core": "gradient_core"}
+            "gradient_core": "gradient_core", "stiffness_walls": "stiffness_walls"}
 
 
 @dataclass(frozen=True)
@@ -540,7 +545,7 @@ GROUPS = {"radii": Radii, "surface": SurfaceRule, "pressure": PressureEquation, 
 
 # common parameters added after some callers built their flat mappings: their defaults fill a mapping
 # that lacks them
-NEWER_COMMON = ("wall_normal", "gradient_stiffness", "stiffness_cap", "gradient_core", "gradient_dummies", "gradient_lambda_min", "gradient_centre", "gradient_lambda_sum", "shifting", "shift_radius", "shift_r", "shift_n",
+NEWER_COMMON = ("wall_normal", "gradient_stiffness", "stiffness_cap", "gradient_core", "stiffness_walls", "gradient_dummies", "gradient_lambda_min", "gradient_centre", "gradient_lambda_sum", "shifting", "shift_radius", "shift_r", "shift_n",
                 "shift_cap", "shift_surface", "shift_tangential", "shift_velocity")
 
 

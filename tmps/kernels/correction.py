@@ -108,12 +108,13 @@ import taichi as ti
 
 from .weight import w_over_r2
 
-from ..kinds import DUMMY, FLUID
+from ..kinds import DUMMY, FLUID, WALL
 from .launch import kernel
 
 GRADIENTS = {"pmin": 0, "sum": 1, "corrected": 2}
 GRADIENT_DUMMIES = {"exclude": 0, "mirror": 1}
 GRADIENT_CENTRES = {"particle": 0, "mean": 1, "min": 2}
+STIFFNESS_WALLS = {"none": 0, "all": 1, "normal": 2}
 
 
 @ti.func
@@ -131,7 +132,8 @@ def pair_factor(r2, re, wk: ti.template(), cached: ti.template(), pair_f, k):
 def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(), start: ti.template(),
                       nbr: ti.template(), re: float, wk: ti.template(), form: ti.template(), c_grad: float,
                       dvel: ti.template(), cached: ti.template(), pair_f: ti.template(), stiff: ti.template(),
-                      beta: float, cap: float, stiff_share: float, core: ti.template(), fc_core: float):
+                      beta: float, cap: float, stiff_share: float, stiff_walls: ti.template(), n_w: ti.template(),
+                      core: ti.template(), fc_core: float):
     """dvel_i = -c_grad sum_j P_ij x_ij w_ij / r_ij^2;  c_grad = (dt/rho) d/n0;
     form = GRADIENTS[name] (module docstring).  With ``cached`` w_ij / r_ij^2 is the pair cache's
     pair_f[k] (``pressure.divergence_and_matrix``, same list, positions, radius and weight)."""
@@ -174,10 +176,18 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
                             # s = min(beta p, cap) of the pressure on the classic weight, p - s on the
                             # gradient weight (module docstring, stiffness)
                             s_i, s_j = ti.min(beta * p[i], cap), ti.min(beta * p_j, cap)
-                            if kind[j] != FLUID:  # fluid pairs only: the walls hold the fluid by the pressure
-                                s_i, s_j = 0.0, 0.0
-                            g += x_ij * ((p[i] - s_i + p_j - s_j) * f + (s_i + s_j) * stiff_share
-                                         * w_over_r2(r2, re, 1))
+                            if ti.static(stiff_walls == STIFFNESS_WALLS["none"]):
+                                if kind[j] != FLUID:  # fluid pairs only: the walls hold the fluid by the pressure
+                                    s_i, s_j = 0.0, 0.0
+                            if ti.static(stiff_walls == STIFFNESS_WALLS["normal"]):
+                                x_s = x_ij  # the share's direction: along a wall particle's own normal
+                                if kind[j] == WALL:  # (a dummy's whole: it completes the lattice behind the wall)
+                                    x_s = x_ij.dot(n_w[j]) * n_w[j]
+                                g += (p[i] - s_i + p_j - s_j) * f * x_ij + (s_i + s_j) * stiff_share * \
+                                    w_over_r2(r2, re, 1) * x_s
+                            else:
+                                g += x_ij * ((p[i] - s_i + p_j - s_j) * f + (s_i + s_j) * stiff_share
+                                             * w_over_r2(r2, re, 1))
                         else:
                             g += (p[i] + p_j) * x_ij * f
             du = -c_grad * g
