@@ -98,7 +98,11 @@ and collapse onto each other (n*/n0 > 3 at 0.21 s); the core restores a repulsio
 without bound as r -> 0 (re / r^3), as the singular weights have, while pairs at r >= r_c (the
 lattice's l0 and the 0.87 l0 of one row slipping over the next at r_c < 0.87 l0) see the bounded
 factor alone.  The core term is continuous at r_c (zero there), is multiplied by the same
-P_ij = p_i + p_j, and keeps every pair force antisymmetric.
+P_ij = p_i + p_j clipped at 0 (so it never attracts: a Neumann wall particle's extrapolated pressure
+can be negative), on fluid and wall pairs alike, and keeps every pair force antisymmetric.  Measured
+(benchmarks/results/scheme/FINDINGS_candidates.md, fourth pass): the draining tank's collapse is a
+fluid particle driven to 0.2 l0 of a wall particle of the outlet's strips, which the bounded factor
+does not repel.
 
 All forms take w_ij / r_ij^2 from ``weight.w_over_r2`` (one division).
 Then for fluid particles u' = -(dt / rho) <grad p>_i, u = u* + u', x = x* + dt u'.
@@ -168,10 +172,10 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
                         f = pair_factor(r2, re, wk, cached, pair_f, k)
                         if ti.static(core):
                             # the singular core (module docstring): the classic pair factor above its value
-                            # at r_c, fc_core, zero for r >= r_c, on the gradient weight's normalisation;
-                            # fluid pairs only
-                            if kind[j] == FLUID:
-                                f += stiff_share * ti.max(w_over_r2(r2, re, 1) - fc_core, 0.0)
+                            # at r_c, fc_core, zero for r >= r_c, on the gradient weight's normalisation, with
+                            # the pair's pressure clipped at 0 (a repulsion only)
+                            g += ti.max(p[i] + p_j, 0.0) * stiff_share * ti.max(w_over_r2(r2, re, 1) - fc_core,
+                                                                               0.0) * x_ij
                         if ti.static(stiff):
                             # s = min(beta p, cap) of the pressure on the classic weight, p - s on the
                             # gradient weight (module docstring, stiffness)
