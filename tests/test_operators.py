@@ -78,7 +78,7 @@ def test_pressure_gradient_of_linear_is_exact(lattice, weight, gradient):
     # c_grad = d/n0 makes dvel = -<grad p>
     correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk_grad,
                                  correction.GRADIENTS[gradient], 2.0 / k.n0_grad_force, s.dvel, False, s.p, False, 0.0,
-                                 0.0, 0.0, 0, s.vel, False, 0.0)
+                                 0.0, 0.0, 0, s.vel, 0.0, False, 0.0)
     grad = -s.dvel.to_numpy()
     np.testing.assert_allclose(grad[inner], np.tile([5.0, -7.0], (inner.sum(), 1)), rtol=1e-9)
 
@@ -98,7 +98,7 @@ def test_stiffness_share_keeps_the_sum_gradient_of_linear_exact(lattice, cap):
     s.p.from_numpy(5 * pos[:, 0] - 7 * pos[:, 1] + 100.0)
     correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk_grad,
                                  correction.GRADIENTS["sum"], 2.0 / k.n0_grad_force, s.dvel, False, s.p, True, 1.0,
-                                 cap if cap > 0 else 1.0e300, k.stiff_share, 0, s.vel, False, 0.0)
+                                 cap if cap > 0 else 1.0e300, k.stiff_share, 0, s.vel, 0.0, False, 0.0)
     grad = -s.dvel.to_numpy()
     np.testing.assert_allclose(grad[inner], np.tile([5.0, -7.0], (inner.sum(), 1)), rtol=1e-9)
 
@@ -147,7 +147,7 @@ def test_pair_cache_gives_the_divergence_matrix_and_gradient_of_the_direct_sums(
                                  ps.fs, ps.wall, k.n0_lap, ps.spp_w, ps.a_lo, ps.a_len, ps.a_col, ps.a_val, ps.diag)
         A, _ = ps.scipy()
         correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk_grad,
-                                     solver.gradient, 1.0, s.dvel, cached, ps.pair_f, False, 0.0, 0.0, 0.0, 0, s.vel, False, 0.0)
+                                     solver.gradient, 1.0, s.dvel, cached, ps.pair_f, False, 0.0, 0.0, 0.0, 0, s.vel, 0.0, False, 0.0)
         out[cached] = A, s.dvel.to_numpy(), s.div.to_numpy()
     (A0, g0, d0), (A1, g1, d1) = out[False], out[True]
     assert A0.nnz == A1.nnz and np.array_equal(A0.indices, A1.indices)

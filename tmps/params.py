@@ -131,6 +131,8 @@ COMMON: dict[str, Param] = {
                              "all = wall pairs too (a wall's share min(beta p_j, cap) of its own pressure, a dummy's "
                              "that of p_i); normal = wall pairs, the share's pair force along the wall particle's own "
                              "normal (needs wall_normal = wall; a dummy's whole, as all)", choices=("none", "all", "normal")),
+    "stiffness_wall_cap": Param(0.0, "Pa", "stiffness_walls = all or normal: a wall pair's share is min(s, this cap) "
+                                "(0 = stiffness_cap alone)", (0.0, 1.0e6)),
     "gradient_core": Param(0.0, "l0", "gradient = sum: core radius r_c of a singular repulsion added to the gradient "
                            "weight's pair factor for pairs closer than r_c, f + (n0/n0_c) [f_c(r) - f_c(r_c)]_+ with f_c "
                            "the classic weight's (kernels/correction.py; 0 = off)", (0.0, 1.0)),
@@ -411,6 +413,7 @@ class PressureEquation:
     gradient_stiffness: float = 0.0  # sum gradient: share of the classic weight's pair factor
     stiffness_cap: float = 0.0  # Pa, cap of that share's pressure; 0 = none
     stiffness_walls: str = "none"  # sum gradient: the stiffness share on fluid-wall pairs: none, all or normal
+    stiffness_wall_cap: float = 0.0  # Pa, cap of a wall pair's share; 0 = stiffness_cap
     gradient_core: float = 0.0  # l0, sum gradient: radius of the singular core repulsion; 0 = off
 
     FROM = {"source": "source", "mixed_gamma": "mixed_gamma", "relax": "relax",
@@ -419,7 +422,8 @@ class PressureEquation:
             "gradient_dummies": "gradient_dummies", "gradient_lambda_min": "gradient_lambda_min",
             "gradient_centre": "gradient_centre", "gradient_lambda_sum": "gradient_lambda_sum",
             "gradient_stiffness": "gradient_stiffness", "stiffness_cap": "stiffness_cap", "wall_normal": "wall_normal",
-            "gradient_core": "gradient_core", "stiffness_walls": "stiffness_walls"}
+            "gradient_core": "gradient_core", "stiffness_walls": "stiffness_walls",
+            "stiffness_wall_cap": "stiffness_wall_cap"}
 
 
 @dataclass(frozen=True)
@@ -545,7 +549,7 @@ GROUPS = {"radii": Radii, "surface": SurfaceRule, "pressure": PressureEquation, 
 
 # common parameters added after some callers built their flat mappings: their defaults fill a mapping
 # that lacks them
-NEWER_COMMON = ("wall_normal", "gradient_stiffness", "stiffness_cap", "gradient_core", "stiffness_walls", "gradient_dummies", "gradient_lambda_min", "gradient_centre", "gradient_lambda_sum", "shifting", "shift_radius", "shift_r", "shift_n",
+NEWER_COMMON = ("wall_normal", "gradient_stiffness", "stiffness_cap", "gradient_core", "stiffness_walls", "stiffness_wall_cap", "gradient_dummies", "gradient_lambda_min", "gradient_centre", "gradient_lambda_sum", "shifting", "shift_radius", "shift_r", "shift_n",
                 "shift_cap", "shift_surface", "shift_tangential", "shift_velocity")
 
 

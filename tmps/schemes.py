@@ -49,7 +49,7 @@ from typing import Any, Mapping
 # Every parameter a scheme sets, in the order ``tmps params`` lists them.  A run's value of each
 # comes from its scheme unless ``--set`` overrides it (an experiment, recorded in the manifest).
 SWITCHES = ("weight", "gradient_weight", "gradient", "gradient_stiffness", "stiffness_cap", "stiffness_walls",
-            "gradient_core", "free_surface", "wall_pressure", "wall_normal", "source", "surface_rule", "collision",
+            "stiffness_wall_cap", "gradient_core", "free_surface", "wall_pressure", "wall_normal", "source", "surface_rule", "collision",
             "collision_distance", "clamp_negative", "freeze_surface", "st_model",
             "csf_curvature", "capillary_factor")
 # Candidates measured for the tmps scheme that no scheme uses (benchmarks/results/scheme/FINDINGS_candidates.md):
@@ -61,7 +61,7 @@ EXPERIMENTAL = ("gradient_dummies", "gradient_lambda_min", "gradient_centre", "g
 # the project's earlier global default, the base the other bundles are written against
 _CLASSIC = {
     "weight": "classic", "gradient_weight": "classic", "gradient": "sum", "gradient_stiffness": 0.0,
-    "stiffness_cap": 0.0, "stiffness_walls": "none", "gradient_core": 0.0, "free_surface": "spp", "wall_normal": "fluid",
+    "stiffness_cap": 0.0, "stiffness_walls": "none", "stiffness_wall_cap": 0.0, "gradient_core": 0.0, "free_surface": "spp", "wall_normal": "fluid",
     "wall_pressure": "solve", "source": "mixed", "surface_rule": "and", "collision": True, "collision_distance": 0.5,
     "clamp_negative": True, "freeze_surface": False,
     "st_model": "csf", "csf_curvature": "corrected", "capillary_factor": 0.125,

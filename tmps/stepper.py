@@ -202,7 +202,9 @@ class Solver:
                                          pe.gradient_stiffness > 0.0, pe.gradient_stiffness,
                                          pe.stiffness_cap if pe.stiffness_cap > 0.0 else 1.0e300, c.stiff_share,
                                          correction.STIFFNESS_WALLS[pe.stiffness_walls],
-                                         ps.n_w if ps.n_w is not None else s.vel, pe.gradient_core > 0.0, c.fc_core)
+                                         ps.n_w if ps.n_w is not None else s.vel,
+                                         pe.stiffness_wall_cap if pe.stiffness_wall_cap > 0.0 else 1.0e300,
+                                         pe.gradient_core > 0.0, c.fc_core)
         correction.apply_velocity_change(s.pos, s.vel, s.kind, s.dvel, dt)
 
     def shift_particles(self) -> None:

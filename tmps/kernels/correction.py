@@ -137,7 +137,7 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
                       nbr: ti.template(), re: float, wk: ti.template(), form: ti.template(), c_grad: float,
                       dvel: ti.template(), cached: ti.template(), pair_f: ti.template(), stiff: ti.template(),
                       beta: float, cap: float, stiff_share: float, stiff_walls: ti.template(), n_w: ti.template(),
-                      core: ti.template(), fc_core: float):
+                      wall_cap: float, core: ti.template(), fc_core: float):
     """dvel_i = -c_grad sum_j P_ij x_ij w_ij / r_ij^2;  c_grad = (dt/rho) d/n0;
     form = GRADIENTS[name] (module docstring).  With ``cached`` w_ij / r_ij^2 is the pair cache's
     pair_f[k] (``pressure.divergence_and_matrix``, same list, positions, radius and weight)."""
@@ -183,6 +183,9 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
                             if ti.static(stiff_walls == STIFFNESS_WALLS["none"]):
                                 if kind[j] != FLUID:  # fluid pairs only: the walls hold the fluid by the pressure
                                     s_i, s_j = 0.0, 0.0
+                            else:
+                                if kind[j] != FLUID:  # a wall pair's share capped at wall_cap
+                                    s_i, s_j = ti.min(s_i, wall_cap), ti.min(s_j, wall_cap)
                             if ti.static(stiff_walls == STIFFNESS_WALLS["normal"]):
                                 x_s = x_ij  # the share's direction: along a wall particle's own normal
                                 if kind[j] == WALL:  # (a dummy's whole: it completes the lattice behind the wall)
