@@ -135,7 +135,8 @@ COMMON: dict[str, Param] = {
                                 "(0 = stiffness_cap alone)", (0.0, 1.0e6)),
     "gradient_core": Param(0.0, "l0", "gradient = sum: core radius r_c of a singular repulsion added to the gradient "
                            "weight's pair factor for pairs closer than r_c, f + (n0/n0_c) [f_c(r) - f_c(r_c)]_+ with f_c "
-                           "the classic weight's (kernels/correction.py; 0 = off)", (0.0, 1.0)),
+                           "the classic weight's, times the pair's pressure clipped at 0, on fluid and wall pairs "
+                           "(kernels/correction.py; 0 = off)", (0.0, 1.0)),
     "re_pnd": Param(2.1, "l0", "radius of number density and source term", (1.0, 6.0)),
     "re_grad": Param(4.0, "l0", "radius of the pressure gradient", (1.0, 6.0)),
     "re_lap": Param(4.0, "l0", "radius of the Laplacian in the pressure Poisson equation", (1.0, 6.0)),

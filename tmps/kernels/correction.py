@@ -85,6 +85,18 @@ shift).  Without a cap, s = beta p blends the two weights.  Measured on the stil
 (2 mm, 5 s, the smooth weight, Neumann walls): u_max 17.6 mm/s without, 1.3-1.9 mm/s with
 beta = 1 and a cap of 10-40 Pa, 13 mm/s at 5 Pa (benchmarks/results/scheme/).
 
+The share at walls (``stiffness_walls``): none = between fluid particles only (above); all = on
+fluid-wall pairs too, the wall particle's share min(beta p_j, cap) of its own (Neumann) pressure, a
+dummy's that of p_i, each wall pair's share capped apart at ``stiffness_wall_cap`` (Pa): the share's
+lattice sum is then complete at a wall as in the bulk (a fluid-only share pushes a particle next to
+a wall toward it with s sum over its fluid neighbours of x f_c, which only the wall's pressure
+balances); normal = the wall pairs' share force along the wall particle's own normal n_j
+(``pressure.wall_normals``), x_ij -> (x_ij . n_j) n_j, a wall potential without the tangential
+corrugation of its particles.  Measured (FINDINGS_candidates.md, fourth pass; soft, 2 mm): all holds
+the still tank (1.2 mm/s over 5 s, KE falls 100-fold) and doubles the slosh's decay (0.61 against
+0.37 1/s) and the U-tube's (0.97 against 0.57); at a wall cap of 5 Pa, 2.7 mm/s and 0.48 1/s; normal
+keeps the slosh (0.34 1/s) and shakes the still tank's wall-surface corners (15 mm/s).
+
 Singular core (``gradient_core`` r_c > 0, in l0, with ``sum``): the pair factor f of the gradient's
 weight gets, for pairs closer than r_c,
 
