@@ -127,6 +127,16 @@ COMMON: dict[str, Param] = {
                                 (0.0, 1.0)),
     "stiffness_cap": Param(0.0, "Pa", "gradient_stiffness: the classic weight carries s = min(beta p, cap) of the "
                            "pressure and the gradient weight p - s (0 = no cap: s = beta p)", (0.0, 1.0e6)),
+    "stiffness_walls": Param("none", "", "gradient_stiffness between fluid and wall particles: none = fluid pairs only; "
+                             "all = wall pairs too (a wall's share min(beta p_j, cap) of its own pressure, a dummy's "
+                             "that of p_i); normal = wall pairs, the share's pair force along the wall particle's own "
+                             "normal (needs wall_normal = wall; a dummy's whole, as all)", choices=("none", "all", "normal")),
+    "stiffness_wall_cap": Param(0.0, "Pa", "stiffness_walls = all or normal: a wall pair's share is min(s, this cap) "
+                                "(0 = stiffness_cap alone)", (0.0, 1.0e6)),
+    "gradient_core": Param(0.0, "l0", "gradient = sum: core radius r_c of a singular repulsion added to the gradient "
+                           "weight's pair factor for pairs closer than r_c, f + (n0/n0_c) [f_c(r) - f_c(r_c)]_+ with f_c "
+                           "the classic weight's, times the pair's pressure clipped at 0, on fluid and wall pairs "
+                           "(kernels/correction.py; 0 = off)", (0.0, 1.0)),
     "re_pnd": Param(2.1, "l0", "radius of number density and source term", (1.0, 6.0)),
     "re_grad": Param(4.0, "l0", "radius of the pressure gradient", (1.0, 6.0)),
     "re_lap": Param(4.0, "l0", "radius of the Laplacian in the pressure Poisson equation", (1.0, 6.0)),
@@ -402,13 +412,18 @@ class PressureEquation:
     wall_normal: str = "fluid"  # neumann walls: fluid (one normal per fluid particle) or wall (each wall's own)
     gradient_stiffness: float = 0.0  # sum gradient: share of the classic weight's pair factor
     stiffness_cap: float = 0.0  # Pa, cap of that share's pressure; 0 = none
+    stiffness_walls: str = "none"  # sum gradient: the stiffness share on fluid-wall pairs: none, all or normal
+    stiffness_wall_cap: float = 0.0  # Pa, cap of a wall pair's share; 0 = stiffness_cap
+    gradient_core: float = 0.0  # l0, sum gradient: radius of the singular core repulsion; 0 = off
 
     FROM = {"source": "source", "mixed_gamma": "mixed_gamma", "relax": "relax",
             "compressibility": "compressibility", "clamp_negative": "clamp_negative",
             "free_surface": "free_surface", "gradient": "gradient", "wall_pressure": "wall_pressure",
             "gradient_dummies": "gradient_dummies", "gradient_lambda_min": "gradient_lambda_min",
             "gradient_centre": "gradient_centre", "gradient_lambda_sum": "gradient_lambda_sum",
-            "gradient_stiffness": "gradient_stiffness", "stiffness_cap": "stiffness_cap", "wall_normal": "wall_normal"}
+            "gradient_stiffness": "gradient_stiffness", "stiffness_cap": "stiffness_cap", "wall_normal": "wall_normal",
+            "gradient_core": "gradient_core", "stiffness_walls": "stiffness_walls",
+            "stiffness_wall_cap": "stiffness_wall_cap"}
 
 
 @dataclass(frozen=True)
@@ -534,7 +549,7 @@ GROUPS = {"radii": Radii, "surface": SurfaceRule, "pressure": PressureEquation, 
 
 # common parameters added after some callers built their flat mappings: their defaults fill a mapping
 # that lacks them
-NEWER_COMMON = ("wall_normal", "gradient_stiffness", "stiffness_cap", "gradient_dummies", "gradient_lambda_min", "gradient_centre", "gradient_lambda_sum", "shifting", "shift_radius", "shift_r", "shift_n",
+NEWER_COMMON = ("wall_normal", "gradient_stiffness", "stiffness_cap", "gradient_core", "stiffness_walls", "stiffness_wall_cap", "gradient_dummies", "gradient_lambda_min", "gradient_centre", "gradient_lambda_sum", "shifting", "shift_radius", "shift_r", "shift_n",
                 "shift_cap", "shift_surface", "shift_tangential", "shift_velocity")
 
 

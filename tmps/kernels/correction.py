@@ -85,6 +85,37 @@ shift).  Without a cap, s = beta p blends the two weights.  Measured on the stil
 (2 mm, 5 s, the smooth weight, Neumann walls): u_max 17.6 mm/s without, 1.3-1.9 mm/s with
 beta = 1 and a cap of 10-40 Pa, 13 mm/s at 5 Pa (benchmarks/results/scheme/).
 
+The share at walls (``stiffness_walls``): none = between fluid particles only (above); all = on
+fluid-wall pairs too, the wall particle's share min(beta p_j, cap) of its own (Neumann) pressure, a
+dummy's that of p_i, each wall pair's share capped apart at ``stiffness_wall_cap`` (Pa): the share's
+lattice sum is then complete at a wall as in the bulk (a fluid-only share pushes a particle next to
+a wall toward it with s sum over its fluid neighbours of x f_c, which only the wall's pressure
+balances); normal = the wall pairs' share force along the wall particle's own normal n_j
+(``pressure.wall_normals``), x_ij -> (x_ij . n_j) n_j, a wall potential without the tangential
+corrugation of its particles.  Measured (FINDINGS_candidates.md, fourth pass; soft, 2 mm): all holds
+the still tank (1.2 mm/s over 5 s, KE falls 100-fold) and doubles the slosh's decay (0.61 against
+0.37 1/s) and the U-tube's (0.97 against 0.57); at a wall cap of 5 Pa, 2.7 mm/s and 0.48 1/s; normal
+keeps the slosh (0.34 1/s) and shakes the still tank's wall-surface corners (15 mm/s).
+
+Singular core (``gradient_core`` r_c > 0, in l0, with ``sum``): the pair factor f of the gradient's
+weight gets, for pairs closer than r_c,
+
+    f  ->  f + (n0 / n0_c) [f_c(r) - f_c(r_c)]_+ ,   f_c(r) = (re / r - 1) / r^2
+
+the classic weight's pair factor (Koshizuka and Oka 1996) above its value at r_c, on the
+gradient weight's normalisation (n0 / n0_c, as the stiffness share).  Why: the Wendland weight's
+pair force x f = r (1 - q)^3 / re^2 is largest at q = 1/4, r = l0 at re = 4 l0, and falls to 0 as
+r -> 0, so two particles driven together (the draining tank's outlet slot) are repelled ever less
+and collapse onto each other (n*/n0 > 3 at 0.21 s); the core restores a repulsion that grows
+without bound as r -> 0 (re / r^3), as the singular weights have, while pairs at r >= r_c (the
+lattice's l0 and the 0.87 l0 of one row slipping over the next at r_c < 0.87 l0) see the bounded
+factor alone.  The core term is continuous at r_c (zero there), is multiplied by the same
+P_ij = p_i + p_j clipped at 0 (so it never attracts: a Neumann wall particle's extrapolated pressure
+can be negative), on fluid and wall pairs alike, and keeps every pair force antisymmetric.  Measured
+(benchmarks/results/scheme/FINDINGS_candidates.md, fourth pass): the draining tank's collapse is a
+fluid particle driven to 0.2 l0 of a wall particle of the outlet's strips, which the bounded factor
+does not repel.
+
 All forms take w_ij / r_ij^2 from ``weight.w_over_r2`` (one division).
 Then for fluid particles u' = -(dt / rho) <grad p>_i, u = u* + u', x = x* + dt u'.
 """
@@ -93,12 +124,13 @@ import taichi as ti
 
 from .weight import w_over_r2
 
-from ..kinds import DUMMY, FLUID
+from ..kinds import DUMMY, FLUID, WALL
 from .launch import kernel
 
 GRADIENTS = {"pmin": 0, "sum": 1, "corrected": 2}
 GRADIENT_DUMMIES = {"exclude": 0, "mirror": 1}
 GRADIENT_CENTRES = {"particle": 0, "mean": 1, "min": 2}
+STIFFNESS_WALLS = {"none": 0, "all": 1, "normal": 2}
 
 
 @ti.func
@@ -116,7 +148,8 @@ def pair_factor(r2, re, wk: ti.template(), cached: ti.template(), pair_f, k):
 def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(), start: ti.template(),
                       nbr: ti.template(), re: float, wk: ti.template(), form: ti.template(), c_grad: float,
                       dvel: ti.template(), cached: ti.template(), pair_f: ti.template(), stiff: ti.template(),
-                      beta: float, cap: float, stiff_share: float):
+                      beta: float, cap: float, stiff_share: float, stiff_walls: ti.template(), n_w: ti.template(),
+                      wall_cap: float, core: ti.template(), fc_core: float):
     """dvel_i = -c_grad sum_j P_ij x_ij w_ij / r_ij^2;  c_grad = (dt/rho) d/n0;
     form = GRADIENTS[name] (module docstring).  With ``cached`` w_ij / r_ij^2 is the pair cache's
     pair_f[k] (``pressure.divergence_and_matrix``, same list, positions, radius and weight)."""
@@ -149,14 +182,31 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
                     if r2 > 0.0:
                         p_j = p[i] if kind[j] == DUMMY else p[j]  # a dummy mirrors p_i
                         f = pair_factor(r2, re, wk, cached, pair_f, k)
+                        if ti.static(core):
+                            # the singular core (module docstring): the classic pair factor above its value
+                            # at r_c, fc_core, zero for r >= r_c, on the gradient weight's normalisation, with
+                            # the pair's pressure clipped at 0 (a repulsion only)
+                            g += ti.max(p[i] + p_j, 0.0) * stiff_share * ti.max(w_over_r2(r2, re, 1) - fc_core,
+                                                                               0.0) * x_ij
                         if ti.static(stiff):
                             # s = min(beta p, cap) of the pressure on the classic weight, p - s on the
                             # gradient weight (module docstring, stiffness)
                             s_i, s_j = ti.min(beta * p[i], cap), ti.min(beta * p_j, cap)
-                            if kind[j] != FLUID:  # fluid pairs only: the walls hold the fluid by the pressure
-                                s_i, s_j = 0.0, 0.0
-                            g += x_ij * ((p[i] - s_i + p_j - s_j) * f + (s_i + s_j) * stiff_share
-                                         * w_over_r2(r2, re, 1))
+                            if ti.static(stiff_walls == STIFFNESS_WALLS["none"]):
+                                if kind[j] != FLUID:  # fluid pairs only: the walls hold the fluid by the pressure
+                                    s_i, s_j = 0.0, 0.0
+                            else:
+                                if kind[j] != FLUID:  # a wall pair's share capped at wall_cap
+                                    s_i, s_j = ti.min(s_i, wall_cap), ti.min(s_j, wall_cap)
+                            if ti.static(stiff_walls == STIFFNESS_WALLS["normal"]):
+                                x_s = x_ij  # the share's direction: along a wall particle's own normal
+                                if kind[j] == WALL:  # (a dummy's whole: it completes the lattice behind the wall)
+                                    x_s = x_ij.dot(n_w[j]) * n_w[j]
+                                g += (p[i] - s_i + p_j - s_j) * f * x_ij + (s_i + s_j) * stiff_share * \
+                                    w_over_r2(r2, re, 1) * x_s
+                            else:
+                                g += x_ij * ((p[i] - s_i + p_j - s_j) * f + (s_i + s_j) * stiff_share
+                                             * w_over_r2(r2, re, 1))
                         else:
                             g += (p[i] + p_j) * x_ij * f
             du = -c_grad * g
