@@ -1,4 +1,4 @@
-"""Issue 33's acceptance check of the live view, on a real window under a virtual display (Xvfb):
+"""The live view's acceptance check, on a real window under a virtual display (Xvfb):
 
 1. ``tmps run SCENE --preset P --gui`` opens the window; after ``--at`` seconds the keys are
    pressed as a teacher would (xdotool): space (pause), s (save the pressure view), w (switch

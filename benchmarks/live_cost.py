@@ -3,7 +3,7 @@ display (Xvfb, ``tmps.render.xvfb``), alternating, each ``--repeat`` times; prin
 times (the process's and the manifest's), the live view's own time (the manifest's ``frames``
 stage), the CPU time (the run's and the X server's: on a machine others load, the wall time
 of a run pinned to one shared core varies by 20 % from run to run, its CPU time much less)
-and their ratios.  Issue 33's bound: a classroom run
+and their ratios.  The live view's bound: a classroom run
 with ``--gui vorticity`` takes at most 1.25 times the run without it.
 
     python benchmarks/live_cost.py scenes/pipe_in_tank.py --preset classroom --field vorticity

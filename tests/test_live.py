@@ -172,7 +172,7 @@ def rendered_frame(run: Path, t: float, what: str, size) -> np.ndarray:
 
 
 def assert_same_picture(view: np.ndarray, frame: np.ndarray, area) -> None:
-    """Issue 33's match: walls within 2 px, median fluid colour difference at most 12/255."""
+    """The live view's match with the frames: walls within 2 px, median fluid colour difference at most 12/255."""
     wall_px, fluid_diff = picture_difference(view, frame, area)
     assert wall_px <= 2 and fluid_diff <= 12, (wall_px, fluid_diff)
 

@@ -1,5 +1,5 @@
 """How far apart two pictures of the same snapshot are: a live view saved from the window and
-``tmps render``'s frame (issue 33: walls within 2 px, median fluid colour difference at most
+``tmps render``'s frame (the live view's claim: walls within 2 px, median fluid colour difference at most
 12/255).  Used by the tests and ``benchmarks/live_check.py``.
 """
 
