@@ -1,6 +1,7 @@
 """Start-up of one tmps process, from process start to the end of step 1, and where it goes.
 
     python benchmarks/startup.py [--scene scenes/dam_break.py] [--repeat 5] [--out FILE.json]
+    python benchmarks/startup.py --against OTHER_CHECKOUT [--repeat 5]   # A/B, interleaved
 
 Runs ``--repeat`` fresh processes one after the other (caches warm: the first, untimed
 process fills Taichi's offline cache), each timing its own phases with ``time.perf_counter``
@@ -23,7 +24,13 @@ transform, its machine code and one run).  The rest of those two phases is mostl
 instance: Taichi 1.7's offline cache holds each kernel's LLVM IR, and each process optimises it
 (LLVM O3) and generates machine code again before the first launch.
 
-Prints one line a process and the medians; ``--out`` writes them as JSON.
+``cpu_to_end_of_step1`` is the process's CPU time over the same span (all its threads; the
+empty kernel's not taken out): where other processes share the cores, wall seconds follow their
+load and CPU seconds much less, so it is the steadier of the two for an A/B comparison.
+
+Prints one line a process and the medians; ``--out`` writes them as JSON.  ``--against DIR`` runs
+DIR's own copy of this script's child (DIR's code) in turn with this checkout's, process by process
+(DIR first, then this one, ``--repeat`` rounds), so the two medians share the machine's load.
 """
 
 from __future__ import annotations
@@ -44,6 +51,7 @@ PHASES = ("import", "scene", "ti_init", "fields", "initialise", "step1", "step2"
 def child(scene_path: str) -> dict:
     """One process's phases (s); run as ``startup.py --child SCENE``."""
     t0 = time.perf_counter()
+    cpu0 = time.process_time()  # from here, not the interpreter's start (as t0)
     marks = []
     sys.path.insert(0, str(ROOT))
     import tmps  # noqa: F401
@@ -106,11 +114,13 @@ def child(scene_path: str) -> dict:
     marks.append(time.perf_counter())
     solver.step(1.0e-4)
     marks.append(time.perf_counter())
+    cpu_step1 = time.process_time()
     solver.step(1.0e-4)
     marks.append(time.perf_counter())
     out = {name: b - a for name, a, b in zip(PHASES, [t0] + marks[:-1], marks)}
     out["fields"] -= empty_s
     out["to_end_of_step1"] = marks[5] - t0 - empty_s
+    out["cpu_to_end_of_step1"] = cpu_step1 - cpu0  # the process's CPU time (all threads), less load-bound
     out["transform_s"] = transform[1] - transform_before[1]
     out["transform_instances"] = transform[0] - transform_before[0]
     out["particles"] = int(solver.state.count)
@@ -130,11 +140,14 @@ def main(argv=None) -> int:
     ap.add_argument("--scene", default="scenes/dam_break.py")
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--out", type=Path)
+    ap.add_argument("--against", type=Path, help="another checkout, run in turn with this one")
     ap.add_argument("--child", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
         print(json.dumps(child(args.child)))
         return 0
+    if args.against:
+        return against(args.against.resolve(), args.scene, args.repeat, args.out)
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     cmd = [sys.executable, __file__, "--child", args.scene]
     subprocess.run(cmd, cwd=ROOT, env=env, check=True, capture_output=True)  # fills the offline cache
@@ -154,6 +167,33 @@ def main(argv=None) -> int:
     if args.out:
         args.out.write_text(json.dumps({"scene": args.scene, "repeat": args.repeat, "runs": rows, "median": med},
                                        indent=1) + "\n")
+    return 0
+
+
+def against(other: Path, scene: str, repeat: int, out: Path | None) -> int:
+    """``--against``: OTHER's child and this checkout's, in turn, ``repeat`` rounds; the two medians."""
+    sides = {}
+    for name, root in (("other", other), ("this", ROOT)):
+        env = dict(os.environ, PYTHONPATH=str(root) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+        cmd = [sys.executable, str(root / "benchmarks" / "startup.py"), "--child", scene]
+        subprocess.run(cmd, cwd=root, env=env, check=True, capture_output=True)  # fills the offline cache
+        sides[name] = (root, env, cmd, [])
+    for _ in range(repeat):
+        for name, (root, env, cmd, rows) in sides.items():
+            r = subprocess.run(cmd, cwd=root, env=env, check=True, capture_output=True, text=True)
+            rows.append(json.loads(r.stdout.strip().splitlines()[-1]))
+            print(f"{name}: " + _line(rows[-1]), flush=True)
+    result = {"scene": scene, "repeat": repeat}
+    for name, (root, _, _, rows) in sides.items():
+        med = {k: statistics.median(r[k] for r in rows) for k in rows[0] if k != "instances_s"}
+        med["first_calls_s"] = {n: statistics.median(sum(r["instances_s"].get(n, [0.0])) for r in rows)
+                                for n in rows[0]["instances_s"]}
+        print(f"median {name} ({root}): " + _line({k: v for k, v in med.items() if k != "first_calls_s"}))
+        print("  first calls: " + ", ".join(f"{n} {v:.3f}" for n, v in
+                                            sorted(med["first_calls_s"].items(), key=lambda kv: -kv[1])[:12]))
+        result[name] = {"root": str(root), "runs": rows, "median": med}
+    if out:
+        out.write_text(json.dumps(result, indent=1) + "\n")
     return 0
 
 
