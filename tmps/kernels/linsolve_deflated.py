@@ -40,7 +40,7 @@ as the plain SSOR CG with that solver's relaxation factor (``omega_plain``), and
 
 import taichi as ti
 
-from .linsolve import cg_update, lower_solve, matvec, norm, residual_norm, ssor_goal
+from .linsolve import cg_update, lower_solve, matvec, norm, ssor_goal
 from .pressure import is_unknown
 from .launch import kernel
 
@@ -50,6 +50,8 @@ FAST_MASK = (1 << CODE_BITS) - 1
 HALF_CODE = 1 << (CODE_BITS - 1)
 PIVOT_MIN = 1.0e-10  # smallest Cholesky pivot accepted, relative to E's own diagonal entry
 MAX_PASSES = 20  # restarts with a tighter goal before the solve gives up on tol
+# the phases of the solve's one loop: a pass's start, a CG iteration, the pass's end, its true residual
+PHASE_START, PHASE_ITERATE, PHASE_END, PHASE_CHECK = range(4)
 
 
 @kernel
@@ -176,17 +178,18 @@ def az_times(az_n, az_col, az_val, e, i):
 
 
 @ti.func
-def upper_solve_restrict(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, v, t, az_n, az_col, az_val, c,
-                         m: ti.i32, n: ti.i32):
+def upper_solve_restrict(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, v, w, use_v, t, az_n, az_col,
+                         az_val, c, m: ti.i32, n: ti.i32):
     """t = (D/w + U)^-1 v (``linsolve.upper_solve``) and c = (A Z)^T t in one
     backward pass: each t_i goes into c as it is computed (c summed in descending i), so the
     restriction's loads and updates overlap the sweep's instead of taking a pass of their own (the
-    paper preset: an iteration 1.29 -> 1.19 ms with ``lower_solve_prolong``)."""
+    paper preset: an iteration 1.29 -> 1.19 ms with ``lower_solve_prolong``).  The right-hand side is
+    v where ``use_v``, else w (a run-time choice: the sweep's code is compiled once)."""
     for I in range(m):
         c[I] = 0.0
     for mm in range(n):
         i = n - 1 - mm
-        s = v[i]
+        s = v[i] if use_v else w[i]
         for k in range(a_start[i] + a_lo[i], a_start[i] + a_len[i]):
             s -= a_val[k] * t[a_col[k]]
         t_i = s / (diag[i] * inv_omega)
@@ -234,67 +237,88 @@ def pcg_ssor_deflated(a_start: ti.template(), a_lo: ti.template(), a_len: ti.tem
         tighten = ti.cast(1.0, ti.f64)  # on the goal (``ssor_goal``), until the true residual meets tol
         true_rel = ti.cast(0.0, ti.f64)
         passes = 0
+        r0 = ti.cast(0.0, ti.f64)
+        rr = ti.cast(0.0, ti.f64)
+        rz = ti.cast(0.0, ti.f64)
+        goal = ti.cast(0.0, ti.f64)
         if b_norm == 0.0:
             for i in range(n):
                 x[i] = 0.0
+        # One loop over the phases, so that each sweep and the banded solve appear once in the code
+        # LLVM compiles (``PHASE_*``, module docstring); the arithmetic and its order are the three
+        # nested loops' of the earlier version, bit for bit.
+        phase = PHASE_START
         while b_norm > 0.0:
-            # r0 = b - A x0 (in q); c0 = Z^T r0; r^ = Lw^-1 (r0 - A Z E^-1 c0), the projected start
-            matvec(a_start, a_len, a_col, a_val, diag, x, q, n)
-            for I in range(m):
-                c0[I] = 0.0
-            r0 = ti.cast(0.0, ti.f64)
-            for i in range(n):
-                q[i] = b[i] - q[i]
-                r0 += q[i] * q[i]
-                if agg[i] >= 0:
-                    c0[agg[i]] += q[i]
-            if passes == 0:
-                info[3] = ti.sqrt(r0) / b_norm  # the warm start's relative residual
-            for I in range(m):
-                ce[I] = c0[I]
+            if phase == PHASE_START or phase == PHASE_CHECK:
+                matvec(a_start, a_len, a_col, a_val, diag, x, q, n)  # q = A x (the pass's r0, the true residual)
+            if phase == PHASE_CHECK:
+                s = ti.cast(0.0, ti.f64)
+                for i in range(n):
+                    e = b[i] - q[i]
+                    s += e * e
+                true_rel = ti.sqrt(s) / b_norm
+                passes += 1
+                if true_rel <= tol or it >= max_iter or ti.sqrt(rr) == 0.0 or passes >= MAX_PASSES:
+                    break
+                tighten *= ti.max(0.05, 0.5 * tol / true_rel)
+                phase = PHASE_START  # the next pass starts from this x: q = A x is already made
+            if phase == PHASE_START:
+                # r0 = b - A x0 (in q); c0 = Z^T r0; r^ = Lw^-1 (r0 - A Z E^-1 c0), the projected start
+                for I in range(m):
+                    c0[I] = 0.0
+                r0 = ti.cast(0.0, ti.f64)
+                for i in range(n):
+                    q[i] = b[i] - q[i]
+                    r0 += q[i] * q[i]
+                    if agg[i] >= 0:
+                        c0[agg[i]] += q[i]
+                if passes == 0:
+                    info[3] = ti.sqrt(r0) / b_norm  # the warm start's relative residual
+                for I in range(m):
+                    ce[I] = c0[I]
+            else:
+                # a CG iteration: t = Uw^-1 d; e = E^-1 (A Z)^T t; the pass's end: y = Uw^-1 x~ (in t),
+                # e = E^-1 (c0 - (A Z)^T y)
+                upper_solve_restrict(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, d, xh,
+                                     phase == PHASE_ITERATE, t, az_n, az_col, az_val, ce, m, n)
+                if phase == PHASE_END:
+                    for I in range(m):
+                        ce[I] = c0[I] - ce[I]
             coarse_solve(eb, ce, m, bw)
-            rr = ti.cast(0.0, ti.f64)
-            rz = ti.cast(0.0, ti.f64)
-            for i in range(n):
-                q[i] -= az_times(az_n, az_col, az_val, ce, i)
-            lower_solve(a_start, a_lo, a_col, a_val, diag, inv_omega, q, r, n)
-            for i in range(n):
-                xh[i] = 0.0
-                z[i] = diag[i] * inv_omega * r[i]
-                d[i] = z[i]
-                rr += r[i] * r[i]
-                rz += r[i] * z[i]
-            goal = ssor_goal(ti.sqrt(rr), ti.sqrt(r0), b_norm, tol, tighten)
-            while it < max_iter and ti.sqrt(rr) > goal:
-                # q = P^ A^ d: t = Uw^-1 d; e = E^-1 (A Z)^T t; q = t + Lw^-1 (d + (D - 2D/w) t - A Z e)
-                upper_solve_restrict(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, d, t, az_n, az_col,
-                                     az_val, ce, m, n)
-                coarse_solve(eb, ce, m, bw)
+            if phase == PHASE_START:
+                rr = ti.cast(0.0, ti.f64)
+                rz = ti.cast(0.0, ti.f64)
+                for i in range(n):
+                    q[i] -= az_times(az_n, az_col, az_val, ce, i)
+                lower_solve(a_start, a_lo, a_col, a_val, diag, inv_omega, q, r, n)
+                for i in range(n):
+                    xh[i] = 0.0
+                    z[i] = diag[i] * inv_omega * r[i]
+                    d[i] = z[i]
+                    rr += r[i] * r[i]
+                    rz += r[i] * z[i]
+                goal = ssor_goal(ti.sqrt(rr), ti.sqrt(r0), b_norm, tol, tighten)
+            elif phase == PHASE_ITERATE:
+                # q = P^ A^ d = t + Lw^-1 (d + (D - 2D/w) t - A Z e)
                 lower_solve_prolong(a_start, a_lo, a_col, a_val, diag, inv_omega, d, t, az_n, az_col, az_val, ce,
                                     q, n)
                 for i in range(n):
                     q[i] += t[i]
                 rr_new, rz_new, good = cg_update(xh, r, z, d, q, diag, False, inv_omega, rz, n)
-                if good == 0:
-                    break  # breakdown: A not positive definite on this direction
-                rr, rz = rr_new, rz_new
-                it += 1
-            # y = Uw^-1 x~ (in t); x = x0 + y + Z E^-1 (c0 - (A Z)^T y)
-            upper_solve_restrict(a_start, a_lo, a_len, a_col, a_val, diag, inv_omega, xh, t, az_n, az_col, az_val,
-                                 ce, m, n)
-            for I in range(m):
-                ce[I] = c0[I] - ce[I]
-            coarse_solve(eb, ce, m, bw)
-            for i in range(n):
-                x[i] += t[i]
-                if agg[i] >= 0:
-                    x[i] += ce[agg[i]]
-            tr = residual_norm(a_start, a_len, a_col, a_val, diag, b, x, q, n)
-            true_rel = tr / b_norm
-            passes += 1
-            if true_rel <= tol or it >= max_iter or ti.sqrt(rr) == 0.0 or passes >= MAX_PASSES:
-                break
-            tighten *= ti.max(0.05, 0.5 * tol / true_rel)
+                if good == 1:
+                    rr, rz = rr_new, rz_new
+                    it += 1
+                else:
+                    phase = PHASE_END  # breakdown: A not positive definite on this direction
+            else:
+                # x = x0 + y + Z e
+                for i in range(n):
+                    x[i] += t[i]
+                    if agg[i] >= 0:
+                        x[i] += ce[agg[i]]
+                phase = PHASE_CHECK
+            if phase == PHASE_START or phase == PHASE_ITERATE:
+                phase = PHASE_ITERATE if it < max_iter and ti.sqrt(rr) > goal else PHASE_END
         info[0] = ti.cast(it, ti.f64)
         info[1] = true_rel
         info[2] = b_norm
