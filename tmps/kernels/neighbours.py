@@ -160,6 +160,58 @@ def exclusive_scan(count: ti.template(), start: ti.template()) -> ti.math.ivec2:
 
 
 @kernel
+def scan_compact(scratch: ti.template(), stride: ti.i32, count: ti.template(), start: ti.template(),
+                 nbr: ti.template()) -> ti.math.ivec2:
+    """``exclusive_scan`` and then ``compact_strided`` in one kernel (one instance to compile, one
+    launch): start = the scan of count; nbr = the rows packed, where every row fits the stride and
+    the total fits nbr with its spare slot (else nbr is left as it was); returns (total, max count)."""
+    total = 0
+    most = 0
+    ti.loop_config(serialize=True)
+    for _ in range(1):
+        start[0] = 0
+        for i in range(count.shape[0]):
+            start[i + 1] = start[i] + count[i]
+            most = ti.max(most, count[i])
+        total = start[count.shape[0]]
+    for i in count:
+        if most <= stride and total < nbr.shape[0]:
+            for m in range(count[i]):
+                nbr[start[i] + m] = scratch[i * stride + m]
+    return ti.math.ivec2(total, most)
+
+
+@kernel
+def filter_scan_compact(pos_ref: ti.template(), start: ti.template(), nbr: ti.template(), r_short: float,
+                        stride: ti.i32, scratch: ti.template(), count: ti.template(), start_cut: ti.template(),
+                        nbr_cut: ti.template()) -> ti.i32:
+    """``filter_strided``, ``exclusive_scan`` and ``compact_strided`` in one kernel: the rows (start, nbr)
+    cut to r_short into (start_cut, nbr_cut), where the total fits nbr_cut with its spare slot (else
+    nbr_cut is left as it was: start_cut and the scratch rows hold the cut); returns the total."""
+    for i in count:
+        n = 0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            x_ij = pos_ref[j] - pos_ref[i]
+            ok = x_ij.dot(x_ij) < r_short * r_short
+            scratch[ti.select(ok, i * stride + n, scratch.shape[0] - 1)] = j  # branchless, as walk_cells
+            n += ti.cast(ok, ti.i32)
+        count[i] = n
+    total = 0
+    ti.loop_config(serialize=True)
+    for _ in range(1):
+        start_cut[0] = 0
+        for i in range(count.shape[0]):
+            start_cut[i + 1] = start_cut[i] + count[i]
+        total = start_cut[count.shape[0]]
+    for i in count:
+        if total < nbr_cut.shape[0]:
+            for m in range(count[i]):
+                nbr_cut[start_cut[i] + m] = scratch[i * stride + m]
+    return total
+
+
+@kernel
 def fill_neighbours(pos: ti.template(), kind: ti.template(), origin: ti.math.vec2, inv_h: float,
                     nx: ti.i32, ny: ti.i32, cell_start: ti.template(), cell_ids: ti.template(),
                     r_list: float, start: ti.template(), nbr: ti.template(), pos_ref: ti.template()):
@@ -261,12 +313,16 @@ class NeighbourList:
         bin_particles(pos, kind, *self._grid_args())
         fill_strided(pos, kind, *self._grid_args(), self.r_list, self.stride, self.scratch, self.count,
                      self.pos_ref)
-        total, most = (int(v) for v in exclusive_scan(self.count, self.start))
+        # the scan, and the rows packed where they fit (else the wider list or the slow path below)
+        total, most = (int(v) for v in scan_compact(self.scratch, self.stride, self.count, self.start, self.nbr))
         self.total = total
+        packed = most <= self.stride and self.total < self.capacity
         if self.total >= self.capacity:  # one spare slot: fill_neighbours' trash
             self.capacity = int(self.total * 1.25) + 1
             self.nbr = ti.field(ti.i32, self.capacity)  # new field: kernels recompile once
-        if most <= self.stride:
+        if packed:
+            pass
+        elif most <= self.stride:
             compact_strided(self.scratch, self.stride, self.count, self.start, self.nbr)
         else:
             fill_neighbours(pos, kind, *self._grid_args(), self.r_list, self.start, self.nbr, self.pos_ref)
@@ -296,12 +352,12 @@ class NeighbourList:
         their order; returns the cut list's (capacity, nbr), grown where it did not fit.  (One walk
         of the full list writing both cuts measured slower: 3.8 against 2.2 + 0.8 ms a build on the
         paper preset.)"""
-        filter_strided(self.pos_ref, start, nbr, r_cut, self.stride, self.scratch, count)
-        total = int(exclusive_scan(count, start_cut)[0])
-        if total >= capacity:
+        total = int(filter_scan_compact(self.pos_ref, start, nbr, r_cut, self.stride, self.scratch, count, start_cut,
+                                        nbr_cut))
+        if total >= capacity:  # not packed: a wider list, and the rows packed into it from the scratch
             capacity = int(total * 1.25) + 1
             nbr_cut = ti.field(ti.i32, capacity)
-        compact_strided(self.scratch, self.stride, count, start_cut, nbr_cut)
+            compact_strided(self.scratch, self.stride, count, start_cut, nbr_cut)
         return capacity, nbr_cut
 
     def within(self, r: float):
