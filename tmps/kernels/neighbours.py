@@ -129,41 +129,11 @@ def compact_strided(scratch: ti.template(), stride: ti.i32, count: ti.template()
 
 
 @kernel
-def filter_strided(pos_ref: ti.template(), start: ti.template(), nbr: ti.template(), r_short: float,
-                   stride: ti.i32, scratch: ti.template(), count: ti.template()):
-    """A list cut from another, in its order (the short list from the full one, the close list from
-    the short one): the j of i's row within r_short at the build's positions (pos_ref) go to
-    scratch[i stride :] (at most the row's length, so they fit whenever the full list did);
-    count[i] = their number."""
-    for i in count:
-        n = 0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            x_ij = pos_ref[j] - pos_ref[i]
-            ok = x_ij.dot(x_ij) < r_short * r_short
-            scratch[ti.select(ok, i * stride + n, scratch.shape[0] - 1)] = j  # branchless, as walk_cells
-            n += ti.cast(ok, ti.i32)
-        count[i] = n
-
-
-@kernel
-def exclusive_scan(count: ti.template(), start: ti.template()) -> ti.math.ivec2:
-    """start[i] = sum_{k<i} count[k]; start[N] = total; returns (total, max count) (serial)."""
-    most = 0
-    ti.loop_config(serialize=True)
-    for _ in range(1):
-        start[0] = 0
-        for i in range(count.shape[0]):
-            start[i + 1] = start[i] + count[i]
-            most = ti.max(most, count[i])
-    return ti.math.ivec2(start[count.shape[0]], most)
-
-
-@kernel
 def scan_compact(scratch: ti.template(), stride: ti.i32, count: ti.template(), start: ti.template(),
                  nbr: ti.template()) -> ti.math.ivec2:
-    """``exclusive_scan`` and then ``compact_strided`` in one kernel (one instance to compile, one
-    launch): start = the scan of count; nbr = the rows packed, where every row fits the stride and
+    """start[i] = sum_{k<i} count[k] (serial), start[N] = the total, and then ``compact_strided`` in the
+    same kernel (one instance to compile and one launch instead of two; with ``filter_scan_compact``
+    the list kernels' first calls went 0.40 -> 0.33 s, ``benchmarks/startup.py``): start = the scan of count; nbr = the rows packed, where every row fits the stride and
     the total fits nbr with its spare slot (else nbr is left as it was); returns (total, max count)."""
     total = 0
     most = 0
@@ -185,9 +155,13 @@ def scan_compact(scratch: ti.template(), stride: ti.i32, count: ti.template(), s
 def filter_scan_compact(pos_ref: ti.template(), start: ti.template(), nbr: ti.template(), r_short: float,
                         stride: ti.i32, scratch: ti.template(), count: ti.template(), start_cut: ti.template(),
                         nbr_cut: ti.template()) -> ti.i32:
-    """``filter_strided``, ``exclusive_scan`` and ``compact_strided`` in one kernel: the rows (start, nbr)
-    cut to r_short into (start_cut, nbr_cut), where the total fits nbr_cut with its spare slot (else
-    nbr_cut is left as it was: start_cut and the scratch rows hold the cut); returns the total."""
+    """A list cut from another, in its order (the short list from the full one, the close list from
+    the short one), in one kernel: the j of i's row within r_short at the build's positions (pos_ref)
+    go to scratch[i stride :] (at most the row's length, so they fit whenever the full list did),
+    count[i] = their number, start_cut its scan, and the rows are packed into nbr_cut
+    (``compact_strided``) where the total fits it with its spare slot (else nbr_cut is left as it
+    was: start_cut and the scratch rows hold the cut); returns the total.  (Three kernels before,
+    filter, scan and pack: three instances to compile for each cut list.)"""
     for i in count:
         n = 0
         for k in range(start[i], start[i + 1]):
@@ -337,7 +311,7 @@ class NeighbourList:
         self.scratch = ti.field(ti.i32, self.n * self.stride + 1)  # one spare slot: the trash
 
     def _build_short(self) -> None:
-        """The short list from the long one and the close list from the short one (``filter_strided``,
+        """The short list from the long one and the close list from the short one (``filter_scan_compact``,
         through the free scratch rows)."""
         if self.r_short is None:
             return
