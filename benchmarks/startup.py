@@ -20,7 +20,8 @@ and, over ``initialise`` and ``step1``, the share that is Taichi's Python AST tr
 kernel's IR from its Python source again in every process, to find it in the offline cache)
 and the number of instances, the first call of an empty kernel (the floor of one instance: the
 runtime's code linked and compiled with it), and the first call of each of tmps's kernel instances (its
-transform, its machine code and one run).  The rest of those two phases is mostly the first launch of each
+transform, its machine code and one run), in wall seconds and in the launching thread's CPU seconds
+(``instances_cpu_s``: the JIT runs on that thread, so this one follows the machine's load least).  The rest of those two phases is mostly the first launch of each
 instance: Taichi 1.7's offline cache holds each kernel's LLVM IR, and each process optimises it
 (LLVM O3) and generates machine code again before the first launch.
 
@@ -81,11 +82,11 @@ def child(scene_path: str) -> dict:
         key = (self.__name__, id(self)) + tuple(id(a[i]) for i in getattr(self, "_tpos", ()) if i < len(a))
         if key in first:
             return call(self, *a, **k)
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.thread_time()
         try:
             return call(self, *a, **k)
         finally:
-            first[key] = time.perf_counter() - t
+            first[key] = (time.perf_counter() - t, time.thread_time() - c)
 
     launch.Kernel.__call__ = timed_call
     marks.append(time.perf_counter())
@@ -125,14 +126,16 @@ def child(scene_path: str) -> dict:
     out["transform_instances"] = transform[0] - transform_before[0]
     out["particles"] = int(solver.state.count)
     out["empty_kernel_s"] = empty_s
-    out["instances_s"] = {}
-    for (name, *_), dt in sorted(first.items(), key=lambda kv: -kv[1]):
+    out["instances_s"], out["instances_cpu_s"] = {}, {}
+    for (name, *_), (dt, dc) in sorted(first.items(), key=lambda kv: -kv[1][0]):
         out["instances_s"][name] = out["instances_s"].get(name, []) + [round(dt, 4)]
+        out["instances_cpu_s"][name] = out["instances_cpu_s"].get(name, []) + [round(dc, 4)]
     return out
 
 
 def _line(row: dict) -> str:
-    return " ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items() if k != "instances_s")
+    return " ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()
+                    if not k.startswith("instances_"))
 
 
 def main(argv=None) -> int:
@@ -156,7 +159,7 @@ def main(argv=None) -> int:
         r = subprocess.run(cmd, cwd=ROOT, env=env, check=True, capture_output=True, text=True)
         rows.append(json.loads(r.stdout.strip().splitlines()[-1]))
         print(_line(rows[-1]))
-    med = {k: statistics.median(r[k] for r in rows) for k in rows[0] if k != "instances_s"}
+    med = {k: statistics.median(r[k] for r in rows) for k in rows[0] if not k.startswith("instances_")}
     print("median " + _line(med))
     inst = {name: statistics.median(sum(r["instances_s"].get(name, [0.0])) for r in rows)
             for name in rows[0]["instances_s"]}
@@ -185,12 +188,14 @@ def against(other: Path, scene: str, repeat: int, out: Path | None) -> int:
             print(f"{name}: " + _line(rows[-1]), flush=True)
     result = {"scene": scene, "repeat": repeat}
     for name, (root, _, _, rows) in sides.items():
-        med = {k: statistics.median(r[k] for r in rows) for k in rows[0] if k != "instances_s"}
-        med["first_calls_s"] = {n: statistics.median(sum(r["instances_s"].get(n, [0.0])) for r in rows)
-                                for n in rows[0]["instances_s"]}
-        print(f"median {name} ({root}): " + _line({k: v for k, v in med.items() if k != "first_calls_s"}))
-        print("  first calls: " + ", ".join(f"{n} {v:.3f}" for n, v in
-                                            sorted(med["first_calls_s"].items(), key=lambda kv: -kv[1])[:12]))
+        med = {k: statistics.median(r[k] for r in rows) for k in rows[0] if not k.startswith("instances_")}
+        for key, src in (("first_calls_s", "instances_s"), ("first_calls_cpu_s", "instances_cpu_s")):
+            med[key] = {n: statistics.median(sum(r.get(src, {}).get(n, [0.0])) for r in rows)
+                        for n in rows[0].get(src, {})}
+        print(f"median {name} ({root}): " + _line({k: v for k, v in med.items() if not k.startswith("first_calls")}))
+        for key in ("first_calls_s", "first_calls_cpu_s"):
+            print(f"  {key}: " + ", ".join(f"{n} {v:.3f}" for n, v in
+                                           sorted(med[key].items(), key=lambda kv: -kv[1])[:12]))
         result[name] = {"root": str(root), "runs": rows, "median": med}
     if out:
         out.write_text(json.dumps(result, indent=1) + "\n")
