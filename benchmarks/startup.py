@@ -61,16 +61,17 @@ def child(scene_path: str) -> dict:
     from tmps import backend
     from tmps.scene import load_scene
 
-    transform = [0, 0.0]  # instances, seconds
+    transform = [0, 0.0, 0.0]  # instances, seconds, the thread's CPU seconds
     plain = kernel_impl.Kernel.materialize
 
     def materialize(self, *a, **k):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.thread_time()
         try:
             return plain(self, *a, **k)
         finally:
             transform[0] += 1
             transform[1] += time.perf_counter() - t
+            transform[2] += time.thread_time() - c
 
     kernel_impl.Kernel.materialize = materialize
     from tmps.kernels import launch
@@ -123,6 +124,7 @@ def child(scene_path: str) -> dict:
     out["to_end_of_step1"] = marks[5] - t0 - empty_s
     out["cpu_to_end_of_step1"] = cpu_step1 - cpu0  # the process's CPU time (all threads), less load-bound
     out["transform_s"] = transform[1] - transform_before[1]
+    out["transform_cpu_s"] = transform[2] - transform_before[2]
     out["transform_instances"] = transform[0] - transform_before[0]
     out["particles"] = int(solver.state.count)
     out["empty_kernel_s"] = empty_s
