@@ -132,9 +132,12 @@ def compact_strided(scratch: ti.template(), stride: ti.i32, count: ti.template()
 def scan_compact(scratch: ti.template(), stride: ti.i32, count: ti.template(), start: ti.template(),
                  nbr: ti.template()) -> ti.math.ivec2:
     """start[i] = sum_{k<i} count[k] (serial), start[N] = the total, and then ``compact_strided`` in the
-    same kernel (one instance to compile and one launch instead of two; with ``filter_scan_compact``
-    the list kernels' first calls went 0.40 -> 0.33 s, ``benchmarks/startup.py``): start = the scan of count; nbr = the rows packed, where every row fits the stride and
-    the total fits nbr with its spare slot (else nbr is left as it was); returns (total, max count)."""
+    same kernel: nbr = the rows packed, where every row fits the stride and the total fits nbr with
+    its spare slot (else nbr is left as it was); returns (total, max count).  One instance to
+    compile and one launch instead of two (with ``filter_scan_compact`` the list kernels' first
+    calls went 0.40 -> 0.33 s: benchmarks/results/speed/FINDINGS_startup.md, second sitting).
+    The serial scan is written out here and in ``filter_scan_compact``, not shared through a
+    ti.func, so that each kernel's code stays what was measured bit for bit."""
     total = 0
     most = 0
     ti.loop_config(serialize=True)
