@@ -297,11 +297,9 @@ class NeighbourList:
         if self.total >= self.capacity:  # one spare slot: fill_neighbours' trash
             self.capacity = int(self.total * 1.25) + 1
             self.nbr = ti.field(ti.i32, self.capacity)  # new field: kernels recompile once
-        if packed:
-            pass
-        elif most <= self.stride:
+        if not packed and most <= self.stride:  # the rows fit the stride, not the old list: into the grown one
             compact_strided(self.scratch, self.stride, self.count, self.start, self.nbr)
-        else:
+        elif not packed:  # a row wider than the stride: the two-walk build, and a wider stride from now on
             fill_neighbours(pos, kind, *self._grid_args(), self.r_list, self.start, self.nbr, self.pos_ref)
             self._widen(most)
         self._build_short()
