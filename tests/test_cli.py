@@ -58,6 +58,7 @@ def run_cli(*args):
     (["--set", "lattice=hex"], "one of staggered, square"),
     (["--preset", "nope"], "preset 'nope'"),
     (["--set", "deflation_cell=2"], "at least re_lap = 4 l0"),
+    (["--set", "stiffness_walls=normal"], "needs the wall particles' own normals"),
 ])
 def test_bad_parameters_are_refused_before_any_kernel_compiles(scenes_dir, tmp_path, args, needle):
     r = run_cli("run", str(scenes_dir / "hydrostatic.py"), "--out", str(tmp_path / "x"), *args)

@@ -152,6 +152,9 @@ def check_scene(scene: Scene) -> None:
     if pe.wall_pressure == "neumann" and pe.free_surface != "spp":
         raise ParameterError(f"parameter 'wall_pressure' = 'neumann' needs free_surface = 'spp', got "
                              f"'{pe.free_surface}' (with the Dirichlet surface the pipe blows up at step 3)")
+    if pe.stiffness_walls == "normal" and not (pe.wall_pressure == "neumann" and pe.wall_normal == "wall"):
+        raise ParameterError("parameter 'stiffness_walls' = 'normal' needs the wall particles' own normals: "
+                             "wall_pressure = 'neumann' and wall_normal = 'wall'")
     counts = scene.particles.counts()
     if counts["fluid"] == 0:
         raise GeometryError("the scene has no fluid particles (check the fluid region and l0)")

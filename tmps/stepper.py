@@ -194,9 +194,6 @@ class Solver:
                 correction.GRADIENT_DUMMIES[pe.gradient_dummies], correction.GRADIENT_CENTRES[pe.gradient_centre],
                 pe.gradient_lambda_sum, s.dvel, cached, ps.pair_f)
         else:
-            if pe.stiffness_walls == "normal" and ps.n_w is None:
-                raise ValueError("stiffness_walls = normal needs the wall particles' own normals "
-                                 "(wall_pressure = neumann, wall_normal = wall)")
             correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, c.r_grad, self.wk_grad,
                                          self.gradient, c.gradient_coefficient(dt), s.dvel, cached, ps.pair_f,
                                          pe.gradient_stiffness > 0.0, pe.gradient_stiffness,
