@@ -44,8 +44,9 @@ Cases (the table's rows, with their l0 and duration):
     dam_break              Martin and Moyce at 2 mm: front error after the best shift < 2 % with
                            the shift in 8-14 ms; raw error reported
     draining_1mm           draining tank at 1 mm: jet >= 0.9 sqrt(2gh); C_d >= 0.58
-    vessels                communicating vessels (u_tube preset vessels_ci): final level within
-                           0.5 mm of volume conservation
+    vessels                communicating vessels (u_tube preset vessels_ci): the legs' level, weighted
+                           by their widths, within 0.5 mm of volume conservation over the last
+                           tenth (the plain mean and the level difference reported)
 
 The full table is long (the 0.69 mm pipe alone is about 15 minutes a twin on one core): run
 cases a few at a time; the table is re-written from every finished run in OUT each time.
@@ -127,8 +128,12 @@ def _series_manifest(run: Path):
 
 
 def u_tube_figures(run: Path) -> dict:
+    """The crossings and the extrema's fit (judged, the issue's measures), and a damped cosine fitted
+    to the whole level difference (reported: at the CI size, 3 crossings in 0.8 s, one glitch of the
+    level difference moves the crossings and the extrema's fit)."""
     s, man = _series_manifest(run)
-    return oscillation(s["t"], s["level_difference"], man["predictions"]["u_tube_period_s"])
+    T = man["predictions"]["u_tube_period_s"]
+    return {**oscillation(s["t"], s["level_difference"], T), **damped_cosine(s["t"], s["level_difference"], T)}
 
 
 def damped_cosine(t, d, predicted_period: float) -> dict:
@@ -209,10 +214,22 @@ def draining_figures(run: Path) -> dict:
 
 
 def vessels_figures(run: Path) -> dict:
+    """Over the last tenth of the run: the legs' level weighted by their widths (the water's volume above
+    the bottom section over the two legs' width: what volume conservation fixes, whether or not the legs
+    still swing), judged; the plain mean of the two levels, reported (it swings with the level
+    difference, the legs being 16 and 40 mm wide); the level difference's largest size, reported (how
+    far from settled)."""
     s, man = _series_manifest(run)
     late = s["t"] >= 0.9 * s["t"][-1]
+    w_l = man["params"]["width"]
+    w_r = man["params"]["width_right"] or w_l
+    final = man["predictions"]["final_level_m"]
+    volume = (w_l * s["level_left"][late] + w_r * s["level_right"][late]).mean() / (w_l + w_r)
     mean = 0.5 * (s["level_left"][late] + s["level_right"][late]).mean()
-    return {"final_level_error_mm": 1000 * float(mean - man["predictions"]["final_level_m"])}
+    d = s["level_difference"][late]
+    return {"volume_level_error_mm": 1000 * float(volume - final),
+            "final_level_error_mm": 1000 * float(mean - final),
+            "late_difference_mm": 1000 * float(np.abs(d).max())}
 
 
 def _lt(x):
@@ -236,7 +253,9 @@ JUDGED = {
     "still": (tank_figures, {"u_max_after_0.2s": ("< 4 mm/s", _lt(4e-3)), "p_rms_pct": ("< 0.6 %", _lt(0.6)),
                              "lost": ("0", lambda v: v == 0), "ke_end": ("<= KE(0.25 s)", None)}),
     "u_tube": (u_tube_figures, {"crossings": (">= 4", _ge(4)), "period_error_pct": ("within 2 %", _abs_lt(2.0)),
-                                "decay_1_s": ("<= 1.0 1/s (1 mm)", None)}),
+                                "decay_1_s": ("<= 1.0 1/s (1 mm)", None),
+                                "fit_period_error_pct": ("reported (damped-cosine fit)", None),
+                                "fit_decay_1_s": ("reported (damped-cosine fit)", None)}),
     "slosh": (slosh_figures, {"crossings": (">= 12", _ge(12)),
                               "fit_period_error_pct": ("within 1 % (damped-cosine fit)", _abs_lt(1.0)),
                               "fit_decay_1_s": ("<= 0.25 1/s (damped-cosine fit)", _le(0.25)),
@@ -251,7 +270,9 @@ JUDGED = {
     "dam": (dam_figures, {"front_error_shifted_pct": ("< 2 %", _lt(2.0)),
                           "shift_ms": ("8-14 ms", lambda v: 8.0 <= v <= 14.0), "front_error_pct": ("reported", None)}),
     "draining": (draining_figures, {"jet_over_torricelli": (">= 0.9", _ge(0.9)), "c_d": (">= 0.58", _ge(0.58))}),
-    "vessels": (vessels_figures, {"final_level_error_mm": ("within 0.5 mm", _abs_lt(0.5))}),
+    "vessels": (vessels_figures, {"volume_level_error_mm": ("within 0.5 mm", _abs_lt(0.5)),
+                                  "final_level_error_mm": ("reported (the plain mean of the legs)", None),
+                                  "late_difference_mm": ("reported (the largest level difference, last tenth)", None)}),
 }
 
 

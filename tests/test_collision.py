@@ -18,7 +18,7 @@ R_COL = 0.5 * L0
 E = 0.2  # restitution (the default)
 
 
-def collide(pos, vel, kind, restitution=E):
+def collide(pos, vel, kind, restitution=E, r_col=R_COL, r_col_wall=R_COL):
     """dvel from collision_velocity for particles paired (0, 1), (2, 3), ..."""
     n = len(pos)
     f_pos, f_vel, f_dvel = (ti.Vector.field(2, ti.f64, n) for _ in range(3))
@@ -28,7 +28,7 @@ def collide(pos, vel, kind, restitution=E):
     f_kind.from_numpy(np.asarray(kind, dtype=np.int32))
     start.from_numpy(np.arange(n + 1, dtype=np.int32))
     nbr.from_numpy(np.arange(n, dtype=np.int32) ^ 1)  # 0 <-> 1, 2 <-> 3, ...
-    collision_velocity(f_pos, f_vel, f_kind, start, nbr, R_COL, restitution, f_dvel)
+    collision_velocity(f_pos, f_vel, f_kind, start, nbr, r_col, r_col_wall, restitution, f_dvel)
     return f_dvel.to_numpy()
 
 
@@ -99,3 +99,17 @@ def test_a_wall_particle_counts_as_a_particle_at_rest():
     assert np.all(du[1] == 0.0)
     # the same fluid particle against a fluid particle at rest gets the same change
     np.testing.assert_allclose(collide(p, v, [FLUID, FLUID])[0], du[0], rtol=1e-15)
+
+
+def test_fluid_wall_pairs_take_their_own_collision_distance():
+    """collision_wall_distance: a pair at 0.6 l0 approaching at 1 m/s collides with the distances 0.5 and
+    0.75 l0 set apart, fluid-wall pairs at one, fluid pairs at the other, and not where its kind's
+    distance is the shorter."""
+    e = np.array([1.0, 0.0])
+    p, v, _ = pair(np.zeros(2), 0.0, 0.6 * L0, e, np.zeros(2))
+    expected = -0.5 * (1 + E) * 1.0 * e
+    short, long_ = 0.5 * L0, 0.75 * L0
+    np.testing.assert_allclose(collide(p, v, [FLUID, WALL], r_col=short, r_col_wall=long_)[0], expected, rtol=1e-14)
+    assert np.all(collide(p, v, [FLUID, FLUID], r_col=short, r_col_wall=long_) == 0.0)
+    np.testing.assert_allclose(collide(p, v, [FLUID, FLUID], r_col=long_, r_col_wall=short)[0], expected, rtol=1e-14)
+    assert np.all(collide(p, v, [FLUID, WALL], r_col=long_, r_col_wall=short) == 0.0)

@@ -78,7 +78,7 @@ def test_pressure_gradient_of_linear_is_exact(lattice, weight, gradient):
     # c_grad = d/n0 makes dvel = -<grad p>
     correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk_grad,
                                  correction.GRADIENTS[gradient], 2.0 / k.n0_grad_force, s.dvel, False, s.p, False, 0.0,
-                                 0.0, 0.0, 0, s.vel, 0.0, False, 0.0)
+                                 0.0, 0.0, 0, s.vel, 0.0, False, 0.0, False)
     grad = -s.dvel.to_numpy()
     np.testing.assert_allclose(grad[inner], np.tile([5.0, -7.0], (inner.sum(), 1)), rtol=1e-9)
 
@@ -98,9 +98,42 @@ def test_stiffness_share_keeps_the_sum_gradient_of_linear_exact(lattice, cap):
     s.p.from_numpy(5 * pos[:, 0] - 7 * pos[:, 1] + 100.0)
     correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk_grad,
                                  correction.GRADIENTS["sum"], 2.0 / k.n0_grad_force, s.dvel, False, s.p, True, 1.0,
-                                 cap if cap > 0 else 1.0e300, k.stiff_share, 0, s.vel, 0.0, False, 0.0)
+                                 cap if cap > 0 else 1.0e300, k.stiff_share, 0, s.vel, 0.0, False, 0.0, False)
     grad = -s.dvel.to_numpy()
     np.testing.assert_allclose(grad[inner], np.tile([5.0, -7.0], (inner.sum(), 1)), rtol=1e-9)
+
+
+@pytest.mark.parametrize("repel", [False, True])
+def test_wall_share_of_a_negative_wall_pressure_is_clipped_at_zero_with_stiffness_wall_repel(repel):
+    """``stiffness_walls = all`` on one fluid-wall pair, p_i = 50 Pa, the wall's p_j = -10 Pa, share
+    s = min(p, 20 Pa), a wall pair's capped at 2 Pa: the gradient is x_ij [(p_i - s_i + p_j - s_j) f +
+    (s_i + s_j) c f_c] (kernels/correction.py), with s_j = -10 Pa on the steep classic factor f_c (a
+    pull toward the wall particle), or, with ``stiffness_wall_repel``, s_j = 0: the whole pair
+    pressure unchanged, its negative part on the gradient's weight f."""
+    from tmps.kinds import WALL
+
+    re, c_grad, share = 4.0 * L0, 1.0, 0.7
+    pos = np.array([[0.0, 0.0], [0.6 * L0, 0.8 * L0]])
+    p_i, p_j = 50.0, -10.0
+    fields = {name: ti.Vector.field(2, ti.f64, 2) for name in ("pos", "dvel", "n_w")}
+    f_p, kind = ti.field(ti.f64, 2), ti.field(ti.i32, 2)
+    start, nbr, pair_f = ti.field(ti.i32, 3), ti.field(ti.i32, 2), ti.field(ti.f64, 2)
+    fields["pos"].from_numpy(pos)
+    f_p.from_numpy(np.array([p_i, p_j]))
+    kind.from_numpy(np.array([FLUID, WALL], dtype=np.int32))
+    start.from_numpy(np.array([0, 1, 2], dtype=np.int32))
+    nbr.from_numpy(np.array([1, 0], dtype=np.int32))
+    correction.pressure_gradient(fields["pos"], f_p, kind, start, nbr, re, WEIGHTS["wendland"],
+                                 correction.GRADIENTS["sum"], c_grad, fields["dvel"], False, pair_f, True, 1.0, 20.0,
+                                 share, correction.STIFFNESS_WALLS["all"], fields["n_w"], 2.0, False, 0.0, repel)
+    x = pos[1] - pos[0]
+    r = np.linalg.norm(x)
+    f, f_c = (w_host(np.array([r]), re, name)[0] / r**2 for name in ("wendland", "classic"))
+    s_i, s_j = 2.0, (0.0 if repel else p_j)
+    expected = -c_grad * x * ((p_i - s_i + p_j - s_j) * f + (s_i + s_j) * share * f_c)
+    np.testing.assert_allclose(fields["dvel"].to_numpy()[0], expected, rtol=1e-12)
+    # the clip turns the pull of the negative share into the bounded factor's: the pair pushes i away
+    assert (fields["dvel"].to_numpy()[0] @ x < 0) == repel
 
 
 @pytest.mark.parametrize("lattice", ["staggered", "square"])
@@ -147,7 +180,7 @@ def test_pair_cache_gives_the_divergence_matrix_and_gradient_of_the_direct_sums(
                                  ps.fs, ps.wall, k.n0_lap, ps.spp_w, ps.a_lo, ps.a_len, ps.a_col, ps.a_val, ps.diag)
         A, _ = ps.scipy()
         correction.pressure_gradient(s.pos, s.p, s.kind, nl.start, nl.nbr, k.r_grad, solver.wk_grad,
-                                     solver.gradient, 1.0, s.dvel, cached, ps.pair_f, False, 0.0, 0.0, 0.0, 0, s.vel, 0.0, False, 0.0)
+                                     solver.gradient, 1.0, s.dvel, cached, ps.pair_f, False, 0.0, 0.0, 0.0, 0, s.vel, 0.0, False, 0.0, False)
         out[cached] = A, s.dvel.to_numpy(), s.div.to_numpy()
     (A0, g0, d0), (A1, g1, d1) = out[False], out[True]
     assert A0.nnz == A1.nnz and np.array_equal(A0.indices, A1.indices)

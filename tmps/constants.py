@@ -37,7 +37,9 @@ class Constants:
     r_visc: float  # m, viscosity Laplacian radius
     r_list: float  # m, neighbour-list radius = (re_max + skin) l0
     r_short: float  # m, short-list radius = (max(re_pnd, re_visc, collision_distance) + skin) l0
-    r_col: float  # m, collision distance
+    r_col: float  # m, collision reach: the larger of the fluid and the wall pairs' distances
+    r_col_fluid: float  # m, collision distance of fluid-fluid pairs
+    r_col_wall: float  # m, collision distance of fluid-wall pairs
     r_coarse: float  # m, side of the pressure solve's coarse cells (deflation) = max(deflation_cell, re_lap) l0
     #                  times 1 + COARSE_MARGIN
     skin: float  # m, Verlet skin of the neighbour list
@@ -70,8 +72,9 @@ class Constants:
         return cls(
             r_pnd=pnd.re, r_grad=grad.re, r_lap=lap.re, r_visc=visc.re,
             r_list=(num.re_max + r.skin) * l0,
-            r_short=(max(r.re_pnd, r.re_visc, num.collision.distance) + r.skin) * l0,
-            r_col=num.collision.distance * l0, skin=r.skin * l0,
+            r_short=(max(r.re_pnd, r.re_visc, num.collision.reach) + r.skin) * l0,
+            r_col=num.collision.reach * l0, r_col_fluid=num.collision.distance * l0,
+            r_col_wall=(num.collision.wall_distance or num.collision.distance) * l0, skin=r.skin * l0,
             r_coarse=max(num.solver.deflation_cell, r.re_lap) * l0 * (1.0 + COARSE_MARGIN),
             n0_pnd=pnd.n0, n0_grad=grad.n0, n0_lap=lap.n0,
             n0_grad_force=n0_grad_force,

@@ -131,6 +131,8 @@ COMMON: dict[str, Param] = {
                              "all = wall pairs too (a wall's share min(beta p_j, cap) of its own pressure, a dummy's "
                              "that of p_i); normal = wall pairs, the share's pair force along the wall particle's own "
                              "normal (needs wall_normal = wall; a dummy's whole, as all)", choices=("none", "all", "normal")),
+    "stiffness_wall_repel": Param(False, "", "stiffness_walls = all or normal: each wall pair's share clipped at 0 "
+                                  "(a repulsion only: a wall particle's negative pressure stays on the gradient's weight)"),
     "stiffness_wall_cap": Param(0.0, "Pa", "stiffness_walls = all or normal: a wall pair's share is min(s, this cap) "
                                 "(0 = stiffness_cap alone)", (0.0, 1.0e6)),
     "gradient_core": Param(0.0, "l0", "gradient = sum: core radius r_c of a singular repulsion added to the gradient "
@@ -208,6 +210,8 @@ COMMON: dict[str, Param] = {
     "collision": Param(True, "", "collision model for particles closer than collision_distance "
                        "(Lee et al. 2011; textbook MPS)"),
     "collision_distance": Param(0.5, "l0", "collision model distance", (0.0, 1.0)),
+    "collision_wall_distance": Param(0.0, "l0", "collision model distance of fluid-wall pairs "
+                                     "(0 = collision_distance)", (0.0, 1.0)),
     "restitution": Param(0.2, "", "collision model coefficient of restitution", (0.0, 1.0)),
     "cg_tol": Param(1.0e-6, "", "CG relative residual tolerance ||b - Ax|| / ||b||", (1.0e-14, 0.1)),
     "precond": Param("ssor", "", "CG preconditioner: ssor (symmetric SOR, Eisenstat's trick; faster per solve "
@@ -414,6 +418,7 @@ class PressureEquation:
     stiffness_cap: float = 0.0  # Pa, cap of that share's pressure; 0 = none
     stiffness_walls: str = "none"  # sum gradient: the stiffness share on fluid-wall pairs: none, all or normal
     stiffness_wall_cap: float = 0.0  # Pa, cap of a wall pair's share; 0 = stiffness_cap
+    stiffness_wall_repel: bool = False  # a wall pair's share clipped at 0
     gradient_core: float = 0.0  # l0, sum gradient: radius of the singular core repulsion; 0 = off
 
     FROM = {"source": "source", "mixed_gamma": "mixed_gamma", "relax": "relax",
@@ -423,7 +428,7 @@ class PressureEquation:
             "gradient_centre": "gradient_centre", "gradient_lambda_sum": "gradient_lambda_sum",
             "gradient_stiffness": "gradient_stiffness", "stiffness_cap": "stiffness_cap", "wall_normal": "wall_normal",
             "gradient_core": "gradient_core", "stiffness_walls": "stiffness_walls",
-            "stiffness_wall_cap": "stiffness_wall_cap"}
+            "stiffness_wall_cap": "stiffness_wall_cap", "stiffness_wall_repel": "stiffness_wall_repel"}
 
 
 @dataclass(frozen=True)
@@ -471,8 +476,15 @@ class Collision:
     enabled: bool
     distance: float  # l0
     restitution: float
+    wall_distance: float = 0.0  # l0, of fluid-wall pairs; 0 = distance
 
-    FROM = {"enabled": "collision", "distance": "collision_distance", "restitution": "restitution"}
+    FROM = {"enabled": "collision", "distance": "collision_distance", "restitution": "restitution",
+            "wall_distance": "collision_wall_distance"}
+
+    @property
+    def reach(self) -> float:
+        """l0, the farthest pair the model acts on (the list radius it needs)."""
+        return max(self.distance, self.wall_distance)
 
 
 @dataclass(frozen=True)
@@ -549,7 +561,7 @@ GROUPS = {"radii": Radii, "surface": SurfaceRule, "pressure": PressureEquation, 
 
 # common parameters added after some callers built their flat mappings: their defaults fill a mapping
 # that lacks them
-NEWER_COMMON = ("wall_normal", "gradient_stiffness", "stiffness_cap", "gradient_core", "stiffness_walls", "stiffness_wall_cap", "gradient_dummies", "gradient_lambda_min", "gradient_centre", "gradient_lambda_sum", "shifting", "shift_radius", "shift_r", "shift_n",
+NEWER_COMMON = ("wall_normal", "gradient_stiffness", "stiffness_cap", "gradient_core", "stiffness_walls", "stiffness_wall_cap", "stiffness_wall_repel", "collision_wall_distance", "gradient_dummies", "gradient_lambda_min", "gradient_centre", "gradient_lambda_sum", "shifting", "shift_radius", "shift_r", "shift_n",
                 "shift_cap", "shift_surface", "shift_tangential", "shift_velocity")
 
 

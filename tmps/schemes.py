@@ -30,10 +30,12 @@ and where it is known to fail; docs/method.md has the stage x scheme table):
                the U-tube and slosh model.
     soft       regularised with a bounded pair factor in the gradient: the slow-flow
                model of the U-tube and the slosh.
-    regularised  the best candidate for tmps so far: the sum gradient on the smooth
-               weight plus a regulariser of particle order that does not scale with
-               the pressure, walls by the Neumann condition.  Not yet the default:
-               its ``doc`` says where it fails.
+    regularised  the sum gradient on the smooth weight plus a regulariser of particle
+               order that does not scale with the pressure, walls by the Neumann
+               condition: the base of soft.
+    soft_walls soft with the regulariser at the walls, a singular core and the fluid
+               pairs' collision at 0.75 l0: the best candidate for tmps so far, not
+               yet the default (its ``doc`` says where it fails).
 
 ``classic`` and ``smooth`` reproduce the earlier per-scene models bit for bit
 (``benchmarks/same_outputs.py`` runs its cases under them), so a later change
@@ -49,8 +51,8 @@ from typing import Any, Mapping
 # Every parameter a scheme sets, in the order ``tmps params`` lists them.  A run's value of each
 # comes from its scheme unless ``--set`` overrides it (an experiment, recorded in the manifest).
 SWITCHES = ("weight", "gradient_weight", "gradient", "gradient_stiffness", "stiffness_cap", "stiffness_walls",
-            "stiffness_wall_cap", "gradient_core", "free_surface", "wall_pressure", "wall_normal", "source", "surface_rule", "collision",
-            "collision_distance", "clamp_negative", "freeze_surface", "st_model",
+            "stiffness_wall_cap", "stiffness_wall_repel", "gradient_core", "free_surface", "wall_pressure", "wall_normal", "source", "surface_rule", "collision",
+            "collision_distance", "collision_wall_distance", "clamp_negative", "freeze_surface", "st_model",
             "csf_curvature", "capillary_factor")
 # Candidates measured for the tmps scheme that no scheme uses (benchmarks/results/scheme/FINDINGS_candidates.md):
 # ordinary parameters, off by default, that ``tmps params`` lists apart as experimental
@@ -61,8 +63,9 @@ EXPERIMENTAL = ("gradient_dummies", "gradient_lambda_min", "gradient_centre", "g
 # the project's earlier global default, the base the other bundles are written against
 _CLASSIC = {
     "weight": "classic", "gradient_weight": "classic", "gradient": "sum", "gradient_stiffness": 0.0,
-    "stiffness_cap": 0.0, "stiffness_walls": "none", "stiffness_wall_cap": 0.0, "gradient_core": 0.0, "free_surface": "spp", "wall_normal": "fluid",
+    "stiffness_cap": 0.0, "stiffness_walls": "none", "stiffness_wall_cap": 0.0, "stiffness_wall_repel": False, "gradient_core": 0.0, "free_surface": "spp", "wall_normal": "fluid",
     "wall_pressure": "solve", "source": "mixed", "surface_rule": "and", "collision": True, "collision_distance": 0.5,
+    "collision_wall_distance": 0.0,
     "clamp_negative": True, "freeze_surface": False,
     "st_model": "csf", "csf_curvature": "corrected", "capillary_factor": 0.125,
 }
@@ -175,11 +178,44 @@ SOFT = Scheme(
     noisy (benchmarks/results/scheme/FINDINGS_candidates.md).  So it is the model of the
     slow-flow scenes (u_tube, slosh), not the default.""")
 
-# the default: the classic bundle, until a candidate (``regularised`` is the best so far) is at least as good as
+SOFT_WALLS = Scheme(
+    "soft_walls", "soft with a repulsive 2 Pa regulariser at the walls, a 0.5 l0 core and the fluid pairs' "
+    "collision at 0.75 l0 (the candidate for tmps)",
+    {**SOFT.switches, "stiffness_walls": "all", "stiffness_wall_cap": 2.0, "stiffness_wall_repel": True,
+     "gradient_core": 0.5, "collision_distance": 0.75, "collision_wall_distance": 0.5},
+    doc="""
+    ``soft`` plus three pieces, each for one scene that soft fails (benchmarks/results/scheme/
+    FINDINGS_candidates.md, fourth to sixth passes):
+    - the still tank: the regulariser's share on the fluid-wall pairs too (``stiffness_walls =
+      all``), capped at 2 Pa there and clipped at 0 (``stiffness_wall_repel``).  With the share
+      between fluid particles alone, a particle next to a wall is pushed toward it by the
+      share's incomplete lattice sum, and the still tank convects, growing after 1.5 s; with it,
+      the share's sum is complete at a wall as in the bulk.  The cap keeps the wall particles'
+      corrugation (a stiff pair potential that a slow flow rubs on) small; the clip keeps a
+      Neumann wall particle's negative pressure off the steep classic factor, where it drew fluid
+      onto the draining tank's outlet walls.
+    - the draining tank: a singular core below 0.5 l0 on the bounded pair factor
+      (``gradient_core``), so that two particles driven together in the outlet slot are repelled
+      without bound; and the collision model at 0.75 l0 between fluid particles, which raises the
+      discharge coefficient (0.54 -> 0.59), while the fluid-wall pairs keep 0.5 l0: at 0.75 l0
+      those damp the U-tube and the slosh.
+    Conserves: momentum between fluid particles (every pair force antisymmetric; the walls' are
+    external).
+    Checked on: benchmarks/results/scheme/targets_soft_walls.md (two twins of each cheap case and
+    the pipe's refinement): every still-tank target, the U-tube at 1 mm, the draining tank's
+    C_d, the dam break, the drop of water.
+    Known to fail (the same table, where each figure is): the slosh decays at 0.37 1/s and swings
+    3 % fast (soft: 0.365 1/s); the U-tube damps more than soft (0.67 against 0.56 1/s at
+    1 mm); the pipe's column pressure noise is 19 Pa at 2 mm (target 15); the Laplace pressure
+    is 7.5 % high at R = 30 l0 (classic 7.2 %); the draining tank's jet is at 0.899-0.901 of
+    Torricelli's speed (target 0.9).  So it is not yet the default: on the slosh, the U-tube and
+    the Laplace pressure it is behind the scene's earlier model.""")
+
+# the default: the classic bundle, until a candidate (``soft_walls`` is the best so far) is at least as good as
 # each scene's earlier model on every row of the scheme targets table (benchmarks/results/scheme/)
 TMPS = Scheme("tmps", "the default of every scene: " + CLASSIC.summary, _CLASSIC, doc=CLASSIC.doc)
 
-SCHEMES: dict[str, Scheme] = {s.name: s for s in (TMPS, PAPER2004, CLASSIC, SMOOTH, REGULARISED, SOFT)}
+SCHEMES: dict[str, Scheme] = {s.name: s for s in (TMPS, PAPER2004, CLASSIC, SMOOTH, REGULARISED, SOFT, SOFT_WALLS)}
 DEFAULT = "tmps"
 
 

@@ -157,8 +157,8 @@ class Solver:
     def collide(self, dt: float) -> None:
         """Stage 2d: the collision model's velocity change, applied to u* and x*."""
         s, nl, coll = self.state, self.nl, self.num.collision
-        collision.collision_velocity(s.pos, s.vel, s.kind, *nl.within(self.const.r_col), self.const.r_col,
-                                     coll.restitution, s.dvel)
+        collision.collision_velocity(s.pos, s.vel, s.kind, *nl.within(self.const.r_col), self.const.r_col_fluid,
+                                     self.const.r_col_wall, coll.restitution, s.dvel)
         correction.apply_velocity_change(s.pos, s.vel, s.kind, s.dvel, dt)
 
     def number_density(self) -> None:
@@ -201,7 +201,7 @@ class Solver:
                                          correction.STIFFNESS_WALLS[pe.stiffness_walls],
                                          ps.n_w if ps.n_w is not None else s.vel,
                                          pe.stiffness_wall_cap if pe.stiffness_wall_cap > 0.0 else 1.0e300,
-                                         pe.gradient_core > 0.0, c.fc_core)
+                                         pe.gradient_core > 0.0, c.fc_core, pe.stiffness_wall_repel)
         correction.apply_velocity_change(s.pos, s.vel, s.kind, s.dvel, dt)
 
     def shift_particles(self) -> None:

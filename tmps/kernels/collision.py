@@ -7,6 +7,11 @@ e_ij = x_ij / r_ij, the normal relative velocity is reduced as in an
 inelastic collision of equal masses with restitution e:
     du_i = -(1 + e)/2 v_n e_ij       (walls count as particles at rest)
 and x_i moves by dt du_i (applied by correction.apply_velocity_change).
+Fluid-wall pairs may have a distance of their own (``collision_wall_distance``,
+0 = ``collision_distance``).  Measured (benchmarks/results/scheme/FINDINGS_candidates.md,
+sixth pass): at 0.75 l0 the fluid-wall pairs quiet the still tank and damp the slow
+flows (the U-tube, the slosh), and the fluid pairs raise the draining tank's discharge
+coefficient; so the two distances are set apart.
 """
 
 import taichi as ti
@@ -17,8 +22,10 @@ from .launch import kernel
 
 @kernel
 def collision_velocity(pos: ti.template(), vel: ti.template(), kind: ti.template(), start: ti.template(),
-                       nbr: ti.template(), r_col: float, restitution: float, dvel: ti.template()):
-    """dvel_i from all approaching pairs closer than r_col (m); gathers only."""
+                       nbr: ti.template(), r_col: float, r_col_wall: float, restitution: float,
+                       dvel: ti.template()):
+    """dvel_i from all approaching pairs closer than r_col (m; r_col_wall for a fluid-wall pair);
+    gathers only."""
     for i in pos:
         du = ti.Vector([0.0, 0.0])
         if kind[i] == FLUID:
@@ -26,7 +33,8 @@ def collision_velocity(pos: ti.template(), vel: ti.template(), kind: ti.template
                 j = nbr[k]
                 x_ij = pos[j] - pos[i]
                 r2 = x_ij.dot(x_ij)
-                if r2 < r_col * r_col and r2 > 0.0:
+                r_c = ti.select(kind[j] == FLUID, r_col, r_col_wall)
+                if r2 < r_c * r_c and r2 > 0.0:
                     e_ij = x_ij / ti.sqrt(r2)
                     v_n = (vel[i] - vel[j]).dot(e_ij)
                     if v_n > 0.0:

@@ -95,7 +95,11 @@ balances); normal = the wall pairs' share force along the wall particle's own no
 corrugation of its particles.  Measured (FINDINGS_candidates.md, fourth pass; soft, 2 mm): all holds
 the still tank (1.2 mm/s over 5 s, KE falls 100-fold) and doubles the slosh's decay (0.61 against
 0.37 1/s) and the U-tube's (0.97 against 0.57); at a wall cap of 5 Pa, 2.7 mm/s and 0.48 1/s; normal
-keeps the slosh (0.34 1/s) and shakes the still tank's wall-surface corners (15 mm/s).
+keeps the slosh (0.34 1/s) and shakes the still tank's wall-surface corners (15 mm/s).  With
+``stiffness_wall_repel`` (all or normal) each wall pair's share is clipped at 0: a Neumann wall particle's extrapolated pressure can be
+negative (the draining tank's outlet), and its share min(beta p_j, cap) on the steep classic factor
+then draws fluid onto it; clipped, the pair's whole pressure P_ij is unchanged and its negative part
+stays on the bounded factor (FINDINGS_candidates.md, sixth pass).
 
 Singular core (``gradient_core`` r_c > 0, in l0, with ``sum``): the pair factor f of the gradient's
 weight gets, for pairs closer than r_c,
@@ -149,7 +153,7 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
                       nbr: ti.template(), re: float, wk: ti.template(), form: ti.template(), c_grad: float,
                       dvel: ti.template(), cached: ti.template(), pair_f: ti.template(), stiff: ti.template(),
                       beta: float, cap: float, stiff_share: float, stiff_walls: ti.template(), n_w: ti.template(),
-                      wall_cap: float, core: ti.template(), fc_core: float):
+                      wall_cap: float, core: ti.template(), fc_core: float, wall_repel: ti.template()):
     """dvel_i = -c_grad sum_j P_ij x_ij w_ij / r_ij^2;  c_grad = (dt/rho) d/n0;
     form = GRADIENTS[name] (module docstring).  With ``cached`` w_ij / r_ij^2 is the pair cache's
     pair_f[k] (``pressure.divergence_and_matrix``, same list, positions, radius and weight)."""
@@ -198,6 +202,10 @@ def pressure_gradient(pos: ti.template(), p: ti.template(), kind: ti.template(),
                             else:
                                 if kind[j] != FLUID:  # a wall pair's share capped at wall_cap
                                     s_i, s_j = ti.min(s_i, wall_cap), ti.min(s_j, wall_cap)
+                                    if ti.static(wall_repel):
+                                        # never below 0: a Neumann wall particle's negative pressure
+                                        # stays on the bounded factor (module docstring)
+                                        s_i, s_j = ti.max(s_i, 0.0), ti.max(s_j, 0.0)
                             if ti.static(stiff_walls == STIFFNESS_WALLS["normal"]):
                                 x_s = x_ij  # the share's direction: along a wall particle's own normal
                                 if kind[j] == WALL:  # (a dummy's whole: it completes the lattice behind the wall)
