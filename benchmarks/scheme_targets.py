@@ -128,7 +128,7 @@ def _series_manifest(run: Path):
 
 
 def u_tube_figures(run: Path) -> dict:
-    """The crossings and the extrema's fit (judged, the issue's measures), and a damped cosine fitted
+    """The crossings and the extrema's fit (judged: the targets' measures), and a damped cosine fitted
     to the whole level difference (reported: at the CI size, 3 crossings in 0.8 s, one glitch of the
     level difference moves the crossings and the extrema's fit)."""
     s, man = _series_manifest(run)

@@ -18,7 +18,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 DOCS = sorted([README, *(ROOT / "docs").rglob("*.md")])
-README_MAX_LINES = 400
+README_MAX_LINES = 360  # "at most about 350": the reference a user reads first; detail goes to docs/
 # names of files outside this repository that texts used to cite, and the tracker's labels
 OUTSIDE = ("NOTES.md", "TAICHI.md", "../shared", '/ "shared"', "pass of issue", "the issue's")
 TRACKER = re.compile(r"\bissue \d+", re.I)
