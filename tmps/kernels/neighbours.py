@@ -37,6 +37,10 @@ from .. import backend
 from ..kinds import DEACTIVATED, FLUID, WALL
 from .launch import kernel
 
+# relative slack of ``NeighbourList.within``'s radius test: the round-off of l0 times a multiple
+# (a few ulps), far below any particle's motion within a step
+RADIUS_ROUNDOFF = 1.0e-12
+
 # the build's reference positions lead the particles by LEAD_STEPS steps of their own velocity, at
 # most LEAD_CAP skin (under the skin/2 at which the list would be stale at once); module docstring
 LEAD_STEPS = 2.0
@@ -339,10 +343,13 @@ class NeighbourList:
         """(start, nbr) of a list that holds every neighbour within r (m) while the list is valid:
         the close one or the short one where r + skin fits its radius, else the full one.  The short
         rows are the full rows cut, and the close rows the short ones cut, in the same order, so a
-        stage's sums come out the same bit for bit."""
-        if self.r_close is not None and r + self.skin <= self.r_close:
+        stage's sums come out the same bit for bit.  The radii are products of l0 and their
+        multiples, so a stage's r + skin can exceed the radius it equals by round-off (2.1 l0 + 0.3 l0
+        against 2.4 l0 at l0 = 2 mm: 0.0048000000000000004 > 0.0048, and the full list, three times the
+        bytes, was walked): the test allows RADIUS_ROUNDOFF of the radius."""
+        if self.r_close is not None and r + self.skin <= self.r_close * (1.0 + RADIUS_ROUNDOFF):
             return self.start_c, self.nbr_c
-        if self.r_short is not None and r + self.skin <= self.r_short:
+        if self.r_short is not None and r + self.skin <= self.r_short * (1.0 + RADIUS_ROUNDOFF):
             return self.start_s, self.nbr_s
         return self.start, self.nbr
 
