@@ -3,7 +3,7 @@
     python benchmarks/working_set.py [SCENE.py] [--l0 2e-3] [--preset paper] [--dt S] [--steps N]
                                      [--estimate] [--out FILE]
 
-Issue 30, item 3.  Builds the scene and ``tmps.stepper.Solver`` as ``tmps run`` does (CPU, the
+Builds the scene and ``tmps.stepper.Solver`` as ``tmps run`` does (CPU, the
 scene's precision, f64 by default; one thread), takes ``--steps`` steps (default 5) at the fixed
 ``--dt`` (default: the scene's where it is fixed, else 1e-4 s), and then sizes, for every stage
 of ``Solver.step``, the Taichi fields its kernels take at their call sites (``STAGES`` below: one
@@ -34,7 +34,7 @@ With ``--estimate`` (or where the step would take too long) the scene is built b
 list and matrix lengths are then the particle counts times the per-particle figures of a measured
 run (``--per-particle``, the figures its table opens with), and the output says so.
 
-Example (the two sizes of issue 30):
+Example (the 2 mm pipe and the paper's spacing):
 
     python benchmarks/working_set.py --l0 2e-3
     python benchmarks/working_set.py --preset paper
