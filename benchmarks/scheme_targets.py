@@ -48,7 +48,8 @@ Cases (the table's rows, with their l0 and duration):
                            by their widths, within 0.5 mm of volume conservation over the last
                            tenth (the plain mean and the level difference reported)
 
-The full table is long (the 0.69 mm pipe alone is about 15 minutes a twin on one core): run
+The full table is long (the 0.69 mm pipe alone is about 40 minutes a twin on one core of a 2-core
+AMD EPYC with 512 KB of L2): run
 cases a few at a time; the table is re-written from every finished run in OUT each time.
 """
 
@@ -86,7 +87,9 @@ CASES = {
     "pipe_2": ("pipe_in_tank.py", ["--l0", "2e-3", "--snapshot-every", "0.01"]),
     "pipe_1.38": ("pipe_in_tank.py", ["--l0", "1.38e-3", "--snapshot-every", "0.05"]),
     "pipe_1.0": ("pipe_in_tank.py", ["--l0", "1e-3", "--snapshot-every", "0.05"]),
-    "pipe_0.69": ("pipe_in_tank.py", ["--preset", "paper", "--dt", "auto", "--snapshot-every", "0.1"]),
+    # the paper's spacing in the geometry of the three coarser cases (the paper preset has 3 mm pipe walls
+    # against the scene's 8 mm, and a thinner wall moves the column: first period 0.43 against 0.46 s)
+    "pipe_0.69": ("pipe_in_tank.py", ["--l0", "0.69e-3", "--snapshot-every", "0.1"]),
     "drop_10": ("droplet.py", [*_DROP, "--set", "shape=circle", "--l0", "5e-4", "--t-end", "0.5",
                                "--snapshot-every", "0.05"]),
     "drop_20": ("droplet.py", [*_DROP, "--set", "shape=circle", "--l0", "2.5e-4", "--t-end", "0.5",
