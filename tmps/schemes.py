@@ -201,15 +201,17 @@ SOFT_WALLS = Scheme(
       those damp the U-tube and the slosh.
     Conserves: momentum between fluid particles (every pair force antisymmetric; the walls' are
     external).
-    Checked on: benchmarks/results/scheme/targets_soft_walls.md (two twins of each cheap case and
-    the pipe's refinement): every still-tank target, the U-tube at 1 mm, the draining tank's
+    Checked on: benchmarks/results/scheme/targets_soft_walls.md (two twins of each cheap case, the
+    pipe's refinement at 2, 1.38, 1.0 and 0.69 mm): every still-tank target, the U-tube at 1 mm, the draining tank's
     C_d, the dam break, the drop of water.
     Known to fail (the same table, where each figure is): the slosh decays at 0.37 1/s and swings
     3 % fast (soft: 0.365 1/s); the U-tube damps more than soft (0.67 against 0.56 1/s at
-    1 mm); the pipe's column pressure noise is 19 Pa at 2 mm (target 15); the Laplace pressure
+    1 mm); the pipe's column pressure noise is 19 Pa at 2 mm (target 15), and its column's first
+    swing grows with refinement (first peak 82.4 -> 86.6 mm from 1.0 to 0.69 mm, toward the
+    frictionless U-tube's 88 mm), where paper2004's settles within 2.4 %; the Laplace pressure
     is 7.5 % high at R = 30 l0 (classic 7.2 %); the draining tank's jet is at 0.899-0.901 of
-    Torricelli's speed (target 0.9).  So it is not yet the default: on the slosh, the U-tube and
-    the Laplace pressure it is behind the scene's earlier model.""")
+    Torricelli's speed (target 0.9).  So it is not yet the default: on the slosh, the U-tube, the
+    pipe's convergence and the Laplace pressure it is behind the scene's earlier model.""")
 
 # the default: the classic bundle, until a candidate (``soft_walls`` is the best so far) is at least as good as
 # each scene's earlier model on every row of the scheme targets table (benchmarks/results/scheme/)
