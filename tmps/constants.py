@@ -74,7 +74,7 @@ class Constants:
             r_list=(num.re_max + r.skin) * l0,
             r_short=(max(r.re_pnd, r.re_visc, num.collision.reach) + r.skin) * l0,
             r_col=num.collision.reach * l0, r_col_fluid=num.collision.distance * l0,
-            r_col_wall=(num.collision.wall_distance or num.collision.distance) * l0, skin=r.skin * l0,
+            r_col_wall=num.collision.wall * l0, skin=r.skin * l0,
             r_coarse=max(num.solver.deflation_cell, r.re_lap) * l0 * (1.0 + COARSE_MARGIN),
             n0_pnd=pnd.n0, n0_grad=grad.n0, n0_lap=lap.n0,
             n0_grad_force=n0_grad_force,

@@ -482,9 +482,14 @@ class Collision:
             "wall_distance": "collision_wall_distance"}
 
     @property
+    def wall(self) -> float:
+        """l0, the fluid-wall pairs' distance: ``wall_distance``, or ``distance`` where it is 0."""
+        return self.wall_distance or self.distance
+
+    @property
     def reach(self) -> float:
         """l0, the farthest pair the model acts on (the list radius it needs)."""
-        return max(self.distance, self.wall_distance)
+        return max(self.distance, self.wall)
 
 
 @dataclass(frozen=True)
